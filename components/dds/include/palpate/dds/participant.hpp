@@ -1,0 +1,173 @@
+// palpate::dds — a thin typed layer over two DDS vendors.
+//
+// A Participant joins one DDS domain through one vendor (Fast DDS or Cyclone DDS, chosen at
+// run time). Publisher<T> and Subscription<T> carry the IDL types of palpate/msgs.hpp on
+// ROS 2 topic names: "/MTMR/measured_js" is DDS topic "rt/MTMR/measured_js" with type
+// "sensor_msgs::msg::dds_::JointState_", XCDR1, keyless — what a ROS 2 node expects.
+//
+// Failure modes: creating a participant, publisher or subscription throws DdsError with the
+// vendor's return code and the topic; publish() returns false (never throws); a sample that
+// does not deserialize is dropped and counted in Subscription::status().malformed.
+#pragma once
+
+#include <palpate/dds/qos.hpp>
+#include <palpate/dds/type_support.hpp>
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace palpate::dds {
+
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class Backend { fast_dds, cyclone_dds };
+/// "fastdds" | "cyclonedds" (also "fast", "cyclone"); throws DdsError on anything else.
+Backend parse_backend(const std::string& name);
+const char* to_string(Backend backend);
+/// $PALPATE_DDS_BACKEND, else Fast DDS.
+Backend backend_from_env();
+
+enum class Transport {
+  loopback,  ///< UDP on 127.0.0.1 only, unicast discovery of peers on 127.0.0.1
+  network,   ///< the vendor's defaults: all interfaces, multicast discovery
+};
+Transport parse_transport(const std::string& name);
+
+struct ParticipantOptions {
+  int domain_id = 0;  ///< 0..232
+  Backend backend = Backend::fast_dds;
+  Transport transport = Transport::loopback;
+  std::string name = "palpate";
+  /// Highest participant index probed on loopback (both vendors use port 7410 + 2·index).
+  int max_participants_per_domain = 32;
+};
+/// Options from $PALPATE_DDS_BACKEND, $PALPATE_DOMAIN_ID and $PALPATE_TRANSPORT.
+ParticipantOptions options_from_env();
+
+/// "/a/b" → "rt/a/b". Throws DdsError on a name ROS 2 would reject.
+std::string dds_topic_name(const std::string& ros_topic);
+/// "rt/a/b" → "/a/b"; other names are returned unchanged.
+std::string ros_topic_name(const std::string& dds_topic);
+
+/// Nanoseconds on CLOCK_REALTIME, the clock of message stamps and DDS source timestamps.
+int64_t now_ns();
+/// Nanoseconds on CLOCK_MONOTONIC, for ages and periods.
+int64_t steady_ns();
+
+struct SampleInfo {
+  int64_t source_timestamp_ns = 0;     ///< writer's clock (CLOCK_REALTIME)
+  int64_t reception_steady_ns = 0;     ///< this process's CLOCK_MONOTONIC at delivery
+};
+
+/// Counters kept by the vendor listeners; readable from any thread.
+struct EndpointStatus {
+  int matched = 0;                      ///< currently matched remote endpoints
+  uint64_t incompatible_qos = 0;        ///< count of incompatible-QoS events
+  std::string last_incompatible_policy; ///< e.g. "RELIABILITY", empty if none
+  uint64_t deadline_missed = 0;
+  uint64_t malformed = 0;               ///< samples that failed to deserialize (readers)
+  uint64_t received = 0;                ///< samples delivered (readers)
+};
+
+struct EndpointInfo {
+  enum class Kind { writer, reader };
+  Kind kind = Kind::writer;
+  std::string topic;        ///< ROS name ("/MTMR/measured_js"), or the DDS name if not "rt/"
+  std::string dds_topic;    ///< "rt/MTMR/measured_js"
+  std::string type_name;    ///< "sensor_msgs::msg::dds_::JointState_"
+  std::string guid;         ///< 16 bytes as hex
+  std::string vendor;       ///< from the GUID prefix: "eProsima Fast DDS", "Eclipse Cyclone DDS", ...
+  bool local = false;       ///< belongs to this participant
+  QosProfile qos;           ///< the policies discovery carries (not history depth)
+};
+
+namespace detail {
+
+/// Where a backend hands a received sample: its serialized bytes (encapsulation header
+/// included), on the vendor's delivery thread. The typed layer deserializes them.
+class SampleSink {
+ public:
+  virtual ~SampleSink() = default;
+  virtual void deliver(const uint8_t* data, size_t length, const SampleInfo& info) = 0;
+};
+
+class StatusCounters {
+ public:
+  std::atomic<int> matched{0};
+  std::atomic<uint64_t> incompatible_qos{0};
+  std::atomic<const char*> last_incompatible_policy{nullptr};
+  std::atomic<uint64_t> deadline_missed{0};
+  EndpointStatus snapshot() const;
+};
+
+class WriterImpl {
+ public:
+  virtual ~WriterImpl() = default;
+  virtual bool write(const void* sample) = 0;
+  StatusCounters counters;
+};
+
+class ReaderImpl {
+ public:
+  virtual ~ReaderImpl() = default;
+  StatusCounters counters;
+};
+
+}  // namespace detail
+
+class Participant {
+ public:
+  /// Joins the domain; throws DdsError if the vendor refuses.
+  static std::shared_ptr<Participant> create(const ParticipantOptions& options);
+  virtual ~Participant() = default;
+
+  const ParticipantOptions& options() const { return options_; }
+  Backend backend() const { return options_.backend; }
+
+  /// All endpoints known through the built-in discovery topics, this participant's included.
+  virtual std::vector<EndpointInfo> endpoints() const = 0;
+
+  // Type-erased constructors behind Publisher<T> and Subscription<T>.
+  virtual std::unique_ptr<detail::WriterImpl> create_writer(const std::string& ros_topic,
+                                                            const TypeSupport& type,
+                                                            const QosProfile& qos) = 0;
+  /// `sink` must outlive the returned reader.
+  virtual std::unique_ptr<detail::ReaderImpl> create_reader(const std::string& ros_topic,
+                                                            const TypeSupport& type,
+                                                            const QosProfile& qos,
+                                                            detail::SampleSink* sink) = 0;
+
+ protected:
+  explicit Participant(const ParticipantOptions& options) : options_(options) {}
+  ParticipantOptions options_;
+};
+
+/// Publishes samples of T on one topic.
+template <class T>
+class Publisher {
+ public:
+  Publisher(Participant& participant, const std::string& ros_topic, const QosProfile& qos)
+      : topic_(ros_topic),
+        impl_(participant.create_writer(ros_topic, type_support<T>(), qos)) {}
+  /// Non-blocking for best-effort and for reliable with keep-last history.
+  bool publish(const T& sample) { return impl_->write(&sample); }
+  EndpointStatus status() const { return impl_->counters.snapshot(); }
+  int matched() const { return impl_->counters.matched.load(); }
+  const std::string& topic() const { return topic_; }
+
+ private:
+  std::string topic_;
+  std::unique_ptr<detail::WriterImpl> impl_;
+};
+
+}  // namespace palpate::dds
+
+#include <palpate/dds/subscription.hpp>

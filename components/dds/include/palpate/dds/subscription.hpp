@@ -1,0 +1,109 @@
+// Subscription<T>: a callback on the vendor's receive thread and/or a non-blocking
+// latest-value box.
+//
+// Samples are deserialized straight into one of three preallocated slots (a triple
+// buffer): the delivery side fills a private slot and swaps it in with one atomic
+// exchange; the reader swaps it out with another. The reader never waits and never sees a
+// half-written sample; after the first few samples of a given size neither side allocates
+// (vectors keep their capacity). Deliveries from several vendor threads are serialized by a
+// mutex that only delivery threads take.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <limits>
+#include <mutex>
+
+namespace palpate::dds {
+
+template <class T>
+struct Latest {
+  const T* sample = nullptr;  ///< null until the first sample; valid until the next latest()
+  SampleInfo info;
+  bool fresh = false;         ///< arrived since the previous latest()
+  /// Seconds since delivery, on the monotonic clock; infinite if no sample yet.
+  double age_s() const {
+    return sample ? static_cast<double>(steady_ns() - info.reception_steady_ns) * 1e-9
+                  : std::numeric_limits<double>::infinity();
+  }
+};
+
+template <class T>
+class Subscription : private detail::SampleSink {
+ public:
+  using Callback = std::function<void(const T& sample, const SampleInfo& info)>;
+
+  /// `callback` (may be empty) runs on a vendor thread for every sample.
+  Subscription(Participant& participant, const std::string& ros_topic, const QosProfile& qos,
+               Callback callback = {})
+      : topic_(ros_topic), callback_(std::move(callback)) {
+    impl_ = participant.create_reader(ros_topic, type_support<T>(), qos, this);
+  }
+  ~Subscription() override { impl_.reset(); }  // stop deliveries before the slots go
+  Subscription(const Subscription&) = delete;
+  Subscription& operator=(const Subscription&) = delete;
+
+  /// The newest sample. Wait-free; call from one thread only.
+  Latest<T> latest() {
+    Latest<T> out;
+    bool fresh = false;
+    if (shared_.load(std::memory_order_acquire) & kFresh) {
+      reader_ = shared_.exchange(reader_, std::memory_order_acq_rel) & kIndex;
+      fresh = true;
+    }
+    Slot& s = slots_[reader_];
+    if (s.valid) {
+      out.sample = &s.value;
+      out.info = s.info;
+      out.fresh = fresh;
+    }
+    return out;
+  }
+
+  EndpointStatus status() const {
+    EndpointStatus st = impl_->counters.snapshot();
+    st.received = received_.load(std::memory_order_relaxed);
+    st.malformed = malformed_.load(std::memory_order_relaxed);
+    return st;
+  }
+  int matched() const { return impl_->counters.matched.load(); }
+  const std::string& topic() const { return topic_; }
+
+ private:
+  static constexpr unsigned kIndex = 3u;
+  static constexpr unsigned kFresh = 4u;
+  struct Slot {
+    T value{};
+    SampleInfo info;
+    bool valid = false;
+  };
+
+  void deliver(const uint8_t* data, size_t length, const SampleInfo& info) override {
+    std::lock_guard<std::mutex> lock(delivery_mutex_);
+    Slot& s = slots_[writer_];
+    // The writer-side slot is private until the exchange below, so a sample that fails
+    // half-way leaves nothing visible; it is overwritten by the next delivery.
+    if (!type_support<T>().deserialize(data, length, &s.value)) {
+      malformed_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    s.info = info;
+    s.valid = true;
+    received_.fetch_add(1, std::memory_order_relaxed);
+    if (callback_) callback_(s.value, s.info);
+    writer_ = shared_.exchange(writer_ | kFresh, std::memory_order_acq_rel) & kIndex;
+  }
+
+  std::string topic_;
+  Callback callback_;
+  Slot slots_[3];
+  unsigned writer_ = 0;
+  unsigned reader_ = 1;
+  std::atomic<unsigned> shared_{2};
+  std::mutex delivery_mutex_;
+  std::atomic<uint64_t> received_{0};
+  std::atomic<uint64_t> malformed_{0};
+  std::unique_ptr<detail::ReaderImpl> impl_;
+};
+
+}  // namespace palpate::dds

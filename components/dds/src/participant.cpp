@@ -1,0 +1,126 @@
+#include <palpate/dds/participant.hpp>
+
+#include "backends.hpp"
+
+#include <cctype>
+#include <cstdlib>
+#include <ctime>
+
+namespace palpate::dds {
+
+Backend parse_backend(const std::string& name) {
+  if (name == "fastdds" || name == "fast" || name == "fastrtps") return Backend::fast_dds;
+  if (name == "cyclonedds" || name == "cyclone") return Backend::cyclone_dds;
+  throw DdsError("unknown DDS backend '" + name + "' (expected fastdds or cyclonedds)");
+}
+
+const char* to_string(Backend backend) {
+  return backend == Backend::fast_dds ? "fastdds" : "cyclonedds";
+}
+
+Backend backend_from_env() {
+  const char* env = std::getenv("PALPATE_DDS_BACKEND");
+  return (env && *env) ? parse_backend(env) : Backend::fast_dds;
+}
+
+Transport parse_transport(const std::string& name) {
+  if (name == "loopback") return Transport::loopback;
+  if (name == "network") return Transport::network;
+  throw DdsError("unknown transport '" + name + "' (expected loopback or network)");
+}
+
+ParticipantOptions options_from_env() {
+  ParticipantOptions o;
+  o.backend = backend_from_env();
+  if (const char* d = std::getenv("PALPATE_DOMAIN_ID"); d && *d) {
+    char* end = nullptr;
+    const long v = std::strtol(d, &end, 10);
+    if (*end != '\0' || v < 0 || v > 232)
+      throw DdsError(std::string("PALPATE_DOMAIN_ID='") + d + "' is not a domain id in [0, 232]");
+    o.domain_id = static_cast<int>(v);
+  }
+  if (const char* t = std::getenv("PALPATE_TRANSPORT"); t && *t) o.transport = parse_transport(t);
+  return o;
+}
+
+std::string dds_topic_name(const std::string& ros_topic) {
+  if (ros_topic.empty() || ros_topic == "/") throw DdsError("empty topic name");
+  std::string name = ros_topic[0] == '/' ? ros_topic.substr(1) : ros_topic;
+  bool prev_slash = true;
+  for (char c : name) {
+    const bool ok = std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '/';
+    if (!ok) throw DdsError("topic '" + ros_topic + "': character '" + std::string(1, c) +
+                            "' is not allowed (ROS 2 names use [A-Za-z0-9_/])");
+    if (c == '/' && prev_slash) throw DdsError("topic '" + ros_topic + "': empty name segment");
+    if (prev_slash && std::isdigit(static_cast<unsigned char>(c)))
+      throw DdsError("topic '" + ros_topic + "': a name segment may not start with a digit");
+    prev_slash = c == '/';
+  }
+  if (prev_slash) throw DdsError("topic '" + ros_topic + "': trailing '/'");
+  return "rt/" + name;
+}
+
+std::string ros_topic_name(const std::string& dds_topic) {
+  if (dds_topic.rfind("rt/", 0) == 0) return "/" + dds_topic.substr(3);
+  return dds_topic;
+}
+
+int64_t now_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+}
+
+int64_t steady_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+}
+
+EndpointStatus detail::StatusCounters::snapshot() const {
+  EndpointStatus s;
+  s.matched = matched.load();
+  s.incompatible_qos = incompatible_qos.load();
+  if (const char* p = last_incompatible_policy.load()) s.last_incompatible_policy = p;
+  s.deadline_missed = deadline_missed.load();
+  return s;
+}
+
+std::shared_ptr<Participant> Participant::create(const ParticipantOptions& options) {
+  if (options.domain_id < 0 || options.domain_id > 232)
+    throw DdsError("domain id " + std::to_string(options.domain_id) + " is outside [0, 232]");
+  switch (options.backend) {
+    case Backend::fast_dds: return detail::make_fastdds_participant(options);
+    case Backend::cyclone_dds: return detail::make_cyclone_participant(options);
+  }
+  throw DdsError("unknown backend");
+}
+
+std::string detail::vendor_name(uint8_t b0, uint8_t b1) {
+  // RTPS vendor ids (OMG's list); both vendors put theirs in the first GUID-prefix bytes.
+  if (b0 == 0x01) {
+    switch (b1) {
+      case 0x01: return "RTI Connext DDS";
+      case 0x0f: return "eProsima Fast DDS";
+      case 0x10: return "Eclipse Cyclone DDS";
+      case 0x12: return "RustDDS";
+      default: break;
+    }
+  }
+  char buf[32];
+  snprintf(buf, sizeof buf, "vendor %02x.%02x", b0, b1);
+  return buf;
+}
+
+std::string detail::guid_hex(const uint8_t* bytes16) {
+  static const char* digits = "0123456789abcdef";
+  std::string s;
+  for (int i = 0; i < 16; ++i) {
+    if (i == 12) s += '.';
+    s += digits[bytes16[i] >> 4];
+    s += digits[bytes16[i] & 15];
+  }
+  return s;
+}
+
+}  // namespace palpate::dds

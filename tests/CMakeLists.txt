@@ -1,0 +1,13 @@
+# Integration tests over loopback DDS. Each test picks its own DDS domain so they can run
+# in parallel (ctest -j).
+add_executable(interop_peer interop/interop_peer.cpp)
+target_link_libraries(interop_peer PRIVATE palpate_dds palpate_msgs)
+
+add_test(NAME interop.type_roundtrip
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/interop/test_roundtrip.py
+                 $<TARGET_FILE:interop_peer>)
+set_tests_properties(interop.type_roundtrip PROPERTIES TIMEOUT 180)
+
+add_test(NAME launcher.unit
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/launcher/test_launcher.py)
+set_tests_properties(launcher.unit PROPERTIES TIMEOUT 120)

@@ -1,1 +1,6 @@
+# Libraries first, then components, then the container that links them all.
 add_subdirectory(dds)
+add_subdirectory(framework)
+add_subdirectory(examples)
+add_subdirectory(container)
+add_subdirectory(cli)

@@ -117,16 +117,20 @@ class CycloneWriter : public WriterImpl {
   }
   bool write(const void* sample) override { return dds_write(writer, sample) == DDS_RETCODE_OK; }
 
-  static void on_matched(dds_entity_t, const dds_publication_matched_status_t s, void* arg) {
-    static_cast<CycloneWriter*>(arg)->counters.matched.store(static_cast<int>(s.current_count));
-  }
-  static void on_incompatible(dds_entity_t, const dds_offered_incompatible_qos_status_t s, void* arg) {
-    auto* self = static_cast<CycloneWriter*>(arg);
-    self->counters.last_incompatible_policy.store(qos_policy_name(static_cast<int>(s.last_policy_id)));
-    self->counters.incompatible_qos.fetch_add(1);
+  EndpointStatus status() const override {
+    EndpointStatus st;
+    dds_publication_matched_status_t m;
+    if (dds_get_publication_matched_status(writer, &m) == DDS_RETCODE_OK) st.matched = static_cast<int>(m.current_count);
+    dds_offered_incompatible_qos_status_t q;
+    if (dds_get_offered_incompatible_qos_status(writer, &q) == DDS_RETCODE_OK && q.total_count > 0) {
+      st.incompatible_qos = q.total_count;
+      st.last_incompatible_policy = qos_policy_name(static_cast<int>(q.last_policy_id));
+    }
+    st.deadline_missed = deadline_missed.load();
+    return st;
   }
   static void on_deadline(dds_entity_t, const dds_offered_deadline_missed_status_t, void* arg) {
-    static_cast<CycloneWriter*>(arg)->counters.deadline_missed.fetch_add(1);
+    static_cast<CycloneWriter*>(arg)->deadline_missed.fetch_add(1);
   }
   dds_entity_t topic = 0;
   dds_entity_t writer = 0;
@@ -154,16 +158,20 @@ class CycloneReader : public ReaderImpl {
       ddsi_serdata_unref(sd);
     }
   }
-  static void on_matched(dds_entity_t, const dds_subscription_matched_status_t s, void* arg) {
-    static_cast<CycloneReader*>(arg)->counters.matched.store(static_cast<int>(s.current_count));
-  }
-  static void on_incompatible(dds_entity_t, const dds_requested_incompatible_qos_status_t s, void* arg) {
-    auto* self = static_cast<CycloneReader*>(arg);
-    self->counters.last_incompatible_policy.store(qos_policy_name(static_cast<int>(s.last_policy_id)));
-    self->counters.incompatible_qos.fetch_add(1);
+  EndpointStatus status() const override {
+    EndpointStatus st;
+    dds_subscription_matched_status_t m;
+    if (dds_get_subscription_matched_status(reader, &m) == DDS_RETCODE_OK) st.matched = static_cast<int>(m.current_count);
+    dds_requested_incompatible_qos_status_t q;
+    if (dds_get_requested_incompatible_qos_status(reader, &q) == DDS_RETCODE_OK && q.total_count > 0) {
+      st.incompatible_qos = q.total_count;
+      st.last_incompatible_policy = qos_policy_name(static_cast<int>(q.last_policy_id));
+    }
+    st.deadline_missed = deadline_missed.load();
+    return st;
   }
   static void on_deadline(dds_entity_t, const dds_requested_deadline_missed_status_t, void* arg) {
-    static_cast<CycloneReader*>(arg)->counters.deadline_missed.fetch_add(1);
+    static_cast<CycloneReader*>(arg)->deadline_missed.fetch_add(1);
   }
   SampleSink* sink = nullptr;
   dds_entity_t topic = 0;
@@ -207,8 +215,6 @@ class CycloneParticipant : public Participant {
     w->topic = make_topic(ros_topic, type);
     dds_qos_t* q = make_qos(qos, true);
     dds_listener_t* l = dds_create_listener(w.get());
-    dds_lset_publication_matched(l, &CycloneWriter::on_matched);
-    dds_lset_offered_incompatible_qos(l, &CycloneWriter::on_incompatible);
     dds_lset_offered_deadline_missed(l, &CycloneWriter::on_deadline);
     w->writer = dds_create_writer(participant_, w->topic, q, l);
     dds_delete_listener(l);
@@ -227,8 +233,6 @@ class CycloneParticipant : public Participant {
     dds_qos_t* q = make_qos(qos, false);
     dds_listener_t* l = dds_create_listener(r.get());
     dds_lset_data_available(l, &CycloneReader::on_data);
-    dds_lset_subscription_matched(l, &CycloneReader::on_matched);
-    dds_lset_requested_incompatible_qos(l, &CycloneReader::on_incompatible);
     dds_lset_requested_deadline_missed(l, &CycloneReader::on_deadline);
     r->reader = dds_create_reader(participant_, r->topic, q, l);
     dds_delete_listener(l);

@@ -130,16 +130,22 @@ class FastWriter : public WriterImpl, public fdds::DataWriterListener {
     // DataWriter::write(void*) returns bool in Fast DDS 2.9.
     return writer->write(const_cast<void*>(sample));
   }
-  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& s) override {
-    counters.matched.store(s.current_count);
-  }
-  void on_offered_incompatible_qos(fdds::DataWriter*,
-                                   const fdds::OfferedIncompatibleQosStatus& s) override {
-    counters.last_incompatible_policy.store(qos_policy_name(static_cast<int>(s.last_policy_id)));
-    counters.incompatible_qos.fetch_add(1);
+  EndpointStatus status() const override {
+    EndpointStatus st;
+    fdds::PublicationMatchedStatus m;
+    if (writer->get_publication_matched_status(m) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+      st.matched = m.current_count;
+    fdds::OfferedIncompatibleQosStatus q;
+    if (writer->get_offered_incompatible_qos_status(q) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK &&
+        q.total_count > 0) {
+      st.incompatible_qos = q.total_count;
+      st.last_incompatible_policy = qos_policy_name(static_cast<int>(q.last_policy_id));
+    }
+    st.deadline_missed = deadline_missed.load();
+    return st;
   }
   void on_offered_deadline_missed(fdds::DataWriter*, const fdds::OfferedDeadlineMissedStatus&) override {
-    counters.deadline_missed.fetch_add(1);
+    deadline_missed.fetch_add(1);
   }
   fdds::DataWriter* writer = nullptr;
   std::function<void()> release;
@@ -157,17 +163,23 @@ class FastReader : public ReaderImpl, public fdds::DataReaderListener {
       sink->deliver(raw.bytes.data(), raw.bytes.size(), si);
     }
   }
-  void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& s) override {
-    counters.matched.store(s.current_count);
-  }
-  void on_requested_incompatible_qos(fdds::DataReader*,
-                                     const fdds::RequestedIncompatibleQosStatus& s) override {
-    counters.last_incompatible_policy.store(qos_policy_name(static_cast<int>(s.last_policy_id)));
-    counters.incompatible_qos.fetch_add(1);
+  EndpointStatus status() const override {
+    EndpointStatus st;
+    fdds::SubscriptionMatchedStatus m;
+    if (reader->get_subscription_matched_status(m) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+      st.matched = m.current_count;
+    fdds::RequestedIncompatibleQosStatus q;
+    if (reader->get_requested_incompatible_qos_status(q) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK &&
+        q.total_count > 0) {
+      st.incompatible_qos = q.total_count;
+      st.last_incompatible_policy = qos_policy_name(static_cast<int>(q.last_policy_id));
+    }
+    st.deadline_missed = deadline_missed.load();
+    return st;
   }
   void on_requested_deadline_missed(fdds::DataReader*,
                                     const fdds::RequestedDeadlineMissedStatus&) override {
-    counters.deadline_missed.fetch_add(1);
+    deadline_missed.fetch_add(1);
   }
   RawSample raw;
   SampleSink* sink = nullptr;
@@ -296,11 +308,13 @@ class FastParticipant : public Participant, public fdds::DomainParticipantListen
     explicit WriterHandle(std::unique_ptr<FastWriter> w) : w_(std::move(w)) {}
     ~WriterHandle() override { w_->release(); }
     bool write(const void* sample) override { return w_->write(sample); }
+    EndpointStatus status() const override { return w_->status(); }
     std::unique_ptr<FastWriter> w_;
   };
   struct ReaderHandle : ReaderImpl {
     explicit ReaderHandle(std::unique_ptr<FastReader> r) : r_(std::move(r)) {}
     ~ReaderHandle() override { r_->release(); }
+    EndpointStatus status() const override { return r_->status(); }
     std::unique_ptr<FastReader> r_;
   };
 

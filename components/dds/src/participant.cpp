@@ -77,15 +77,6 @@ int64_t steady_ns() {
   return static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
 }
 
-EndpointStatus detail::StatusCounters::snapshot() const {
-  EndpointStatus s;
-  s.matched = matched.load();
-  s.incompatible_qos = incompatible_qos.load();
-  if (const char* p = last_incompatible_policy.load()) s.last_incompatible_policy = p;
-  s.deadline_missed = deadline_missed.load();
-  return s;
-}
-
 std::shared_ptr<Participant> Participant::create(const ParticipantOptions& options) {
   if (options.domain_id < 0 || options.domain_id > 232)
     throw DdsError("domain id " + std::to_string(options.domain_id) + " is outside [0, 232]");

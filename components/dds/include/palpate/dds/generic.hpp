@@ -16,8 +16,8 @@ class GenericPublisher {
                    const TypeSupport& type, const QosProfile& qos)
       : impl_(participant.create_writer(ros_topic, type, qos)) {}
   bool publish(const void* sample) { return impl_->write(sample); }
-  int matched() const { return impl_->counters.matched.load(); }
-  EndpointStatus status() const { return impl_->counters.snapshot(); }
+  int matched() const { return impl_->status().matched; }
+  EndpointStatus status() const { return impl_->status(); }
 
  private:
   std::unique_ptr<detail::WriterImpl> impl_;
@@ -35,9 +35,9 @@ class GenericSubscription : private detail::SampleSink {
     impl_ = participant.create_reader(ros_topic, type, qos, this);
   }
   ~GenericSubscription() override { impl_.reset(); }
-  int matched() const { return impl_->counters.matched.load(); }
+  int matched() const { return impl_->status().matched; }
   EndpointStatus status() const {
-    EndpointStatus st = impl_->counters.snapshot();
+    EndpointStatus st = impl_->status();
     st.received = received_.load();
     st.malformed = malformed_.load();
     return st;

@@ -99,26 +99,21 @@ class SampleSink {
   virtual void deliver(const uint8_t* data, size_t length, const SampleInfo& info) = 0;
 };
 
-class StatusCounters {
- public:
-  std::atomic<int> matched{0};
-  std::atomic<uint64_t> incompatible_qos{0};
-  std::atomic<const char*> last_incompatible_policy{nullptr};
-  std::atomic<uint64_t> deadline_missed{0};
-  EndpointStatus snapshot() const;
-};
-
+/// Matching and QoS statuses are read from the vendor on demand (its listeners miss
+/// same-process matches in Fast DDS 2.9); deadline misses are counted by listeners.
 class WriterImpl {
  public:
   virtual ~WriterImpl() = default;
   virtual bool write(const void* sample) = 0;
-  StatusCounters counters;
+  virtual EndpointStatus status() const = 0;
+  std::atomic<uint64_t> deadline_missed{0};
 };
 
 class ReaderImpl {
  public:
   virtual ~ReaderImpl() = default;
-  StatusCounters counters;
+  virtual EndpointStatus status() const = 0;
+  std::atomic<uint64_t> deadline_missed{0};
 };
 
 }  // namespace detail
@@ -159,8 +154,8 @@ class Publisher {
         impl_(participant.create_writer(ros_topic, type_support<T>(), qos)) {}
   /// Non-blocking for best-effort and for reliable with keep-last history.
   bool publish(const T& sample) { return impl_->write(&sample); }
-  EndpointStatus status() const { return impl_->counters.snapshot(); }
-  int matched() const { return impl_->counters.matched.load(); }
+  EndpointStatus status() const { return impl_->status(); }
+  int matched() const { return impl_->status().matched; }
   const std::string& topic() const { return topic_; }
 
  private:

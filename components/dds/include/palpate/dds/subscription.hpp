@@ -61,12 +61,12 @@ class Subscription : private detail::SampleSink {
   }
 
   EndpointStatus status() const {
-    EndpointStatus st = impl_->counters.snapshot();
+    EndpointStatus st = impl_->status();
     st.received = received_.load(std::memory_order_relaxed);
     st.malformed = malformed_.load(std::memory_order_relaxed);
     return st;
   }
-  int matched() const { return impl_->counters.matched.load(); }
+  int matched() const { return impl_->status().matched; }
   const std::string& topic() const { return topic_; }
 
  private:

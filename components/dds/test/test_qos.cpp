@@ -1,0 +1,76 @@
+#include <palpate/dds/participant.hpp>
+
+#include <gtest/gtest.h>
+
+using namespace palpate::dds;
+
+namespace {
+std::string error_of(const std::string& yaml) {
+  try {
+    QosConfig::load_string(yaml, "q.yaml");
+  } catch (const QosError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(Qos, ShippedFileParsesWithRequiredProfiles) {
+  const QosConfig q = QosConfig::load_file(std::string(PALPATE_SOURCE_DIR) + "/config/qos.yaml");
+  const QosProfile& loop = q.profile("loop");
+  EXPECT_EQ(loop.reliability, Reliability::best_effort);
+  EXPECT_EQ(loop.depth, 1);
+  EXPECT_GT(loop.deadline_s, 0);
+  EXPECT_EQ(q.profile("command_reliable").reliability, Reliability::reliable);
+  EXPECT_EQ(q.profile("scene").durability, Durability::transient_local);
+  EXPECT_TRUE(q.profile("sensor_data") == ros2_sensor_data());
+  EXPECT_TRUE(q.profile("default") == ros2_default());
+  EXPECT_EQ(q.for_topic("/MTMR/servo_jf").name, "command_reliable");
+  EXPECT_EQ(q.for_topic("/not/mapped", "loop").name, "loop");
+  EXPECT_EQ(q.for_topic("/not/mapped").name, "default");
+}
+
+TEST(Qos, ValuesAndBase) {
+  const QosConfig q = QosConfig::load_string(
+      "profiles:\n  a: {reliability: best_effort, depth: 3, deadline_ms: 2.5, lease_ms: 100}\n"
+      "  b: {base: a, reliability: reliable}\ntopics: {/x: b}\n");
+  EXPECT_DOUBLE_EQ(q.profile("a").deadline_s, 0.0025);
+  EXPECT_DOUBLE_EQ(q.profile("a").lease_s, 0.1);
+  EXPECT_EQ(q.profile("b").depth, 3);
+  EXPECT_EQ(q.profile("b").reliability, Reliability::reliable);
+  EXPECT_EQ(q.for_topic("/x").name, "b");
+}
+
+TEST(Qos, ErrorsNameTheProblem) {
+  EXPECT_NE(error_of("profiles:\n  a: {relability: reliable}\n").find("unknown key 'relability'"), std::string::npos);
+  EXPECT_NE(error_of("profiles:\n  a: {reliability: sometimes}\n").find("'sometimes' is not one of: reliable, best_effort"), std::string::npos);
+  EXPECT_NE(error_of("profiles:\n  a: {depth: 0}\n").find("depth"), std::string::npos);
+  EXPECT_NE(error_of("profiles:\n  a: {deadline_ms: -1}\n").find("deadline_ms"), std::string::npos);
+  EXPECT_NE(error_of("profiles:\n  a: {}\ntopics: {/x: lop}\n").find("unknown profile 'lop'"), std::string::npos);
+  EXPECT_NE(error_of("profiles: [1]\n").find("profiles"), std::string::npos);
+  EXPECT_NE(error_of("profiles: {a: {}}\nextra: 1\n").find("unknown key 'extra'"), std::string::npos);
+  EXPECT_NE(error_of("profiles: {a: {base: zz}}\n").find("unknown profile 'zz'"), std::string::npos);
+  EXPECT_NE(error_of("{a: [").find("invalid YAML"), std::string::npos);
+  try {
+    QosConfig().profile("lop");
+    FAIL();
+  } catch (const QosError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown QoS profile 'lop'"), std::string::npos);
+  }
+  EXPECT_THROW(QosConfig::load_file("/nonexistent/q.yaml"), QosError);
+}
+
+TEST(TopicNames, RosConvention) {
+  EXPECT_EQ(dds_topic_name("/MTMR/measured_js"), "rt/MTMR/measured_js");
+  EXPECT_EQ(ros_topic_name("rt/PSM1/servo_cp"), "/PSM1/servo_cp");
+  EXPECT_THROW(dds_topic_name("/a b"), DdsError);
+  EXPECT_THROW(dds_topic_name("/a//b"), DdsError);
+  EXPECT_THROW(dds_topic_name("/1a"), DdsError);
+  EXPECT_THROW(dds_topic_name(""), DdsError);
+}
+
+TEST(Backend, Names) {
+  EXPECT_EQ(parse_backend("fastdds"), Backend::fast_dds);
+  EXPECT_EQ(parse_backend("cyclonedds"), Backend::cyclone_dds);
+  EXPECT_THROW(parse_backend("opendds"), DdsError);
+}

@@ -1,0 +1,2 @@
+palpate_add_component(joint_state_source SOURCES joint_state_source.cpp)
+palpate_add_component(joint_state_relay SOURCES joint_state_relay.cpp)

@@ -1,0 +1,154 @@
+// Component: the unit of a palpate graph.
+//
+// Every component has the same constructor, `explicit X(const ComponentContext&)`, and is
+// registered by one line, PALPATE_REGISTER_COMPONENT(X, "palpate::X"). The container (or a
+// test) drives its lifecycle:
+//
+//   configure()  read and validate parameters, create ports, allocate. May throw.
+//   activate()   seed state; from here on, update() and the port callbacks must not allocate.
+//   update(t, period)  at `update_rate_hz` if the component sets one (its own thread).
+//   deactivate() stop the update thread, go to a safe state.
+//
+// Ports (publishers and subscriptions) are declared through make_publisher/make_subscription
+// so the graph can be printed from them; their QoS comes from the QoS file by topic, else
+// from the profile the port names.
+#pragma once
+
+#include <palpate/dds/participant.hpp>
+#include <palpate/parameters.hpp>
+
+#include <atomic>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace palpate {
+
+struct ComponentContext {
+  std::string name;                           ///< instance name, unique in the graph
+  std::string type;                           ///< registered type, e.g. "palpate::Relay"
+  std::string process;                        ///< container process name
+  std::shared_ptr<dds::Participant> participant;
+  std::shared_ptr<const dds::QosConfig> qos;
+  YAML::Node parameters;                      ///< this component's `parameters:` mapping
+  std::map<std::string, std::string> remap;   ///< port name → topic, overrides defaults
+};
+
+enum class LifecycleState { unconfigured, inactive, active, finalized, error };
+const char* to_string(LifecycleState state);
+
+struct PortInfo {
+  std::string name;
+  std::string topic;
+  std::string type_name;
+  bool output = false;
+  std::string qos_profile;
+};
+
+/// Figures a component reports in its ComponentStatus.
+struct ComponentFigures {
+  double rate_target_hz = 0;
+  double rate_measured_hz = 0;
+  uint64_t cycles = 0;
+  uint64_t deadline_misses = 0;
+  double period_max_s = 0;
+  double latency_median_s = 0;
+  double latency_p99_s = 0;
+  std::string last_error;
+};
+
+class Component {
+ public:
+  explicit Component(const ComponentContext& context);
+  virtual ~Component();
+  Component(const Component&) = delete;
+  Component& operator=(const Component&) = delete;
+
+  void configure();
+  void activate();
+  void deactivate();
+  LifecycleState state() const { return state_.load(); }
+  const ComponentContext& context() const { return context_; }
+  const std::vector<PortInfo>& ports() const { return ports_; }
+  const Parameters& parameters() const { return parameters_; }
+  /// Snapshot for the status publication (any thread).
+  ComponentFigures figures();
+
+ protected:
+  virtual void on_configure() {}
+  virtual void on_activate() {}
+  /// Runs on the component's update thread; `period_s` is the measured period.
+  virtual void update(double t_s, double period_s) {}
+  virtual void on_deactivate() {}
+  /// Extra figures (latency, errors) a component adds to its status.
+  virtual void add_figures(ComponentFigures& figures) {}
+
+  Parameters& params() { return parameters_; }
+  /// Ask for update() at this rate (call in on_configure; 0 = event-driven only).
+  void set_update_rate(double rate_hz) { update_rate_hz_ = rate_hz; }
+
+  /// The topic for a port: its remapping in the graph file, else `default_topic`.
+  std::string topic_for(const std::string& port, const std::string& default_topic) const;
+
+  template <class T>
+  std::unique_ptr<dds::Publisher<T>> make_publisher(const std::string& port,
+                                                    const std::string& default_topic,
+                                                    const std::string& qos_profile) {
+    const std::string topic = topic_for(port, default_topic);
+    const dds::QosProfile& qos = context_.qos->for_topic(topic, qos_profile);
+    ports_.push_back({port, topic, dds::type_support<T>().dds_name, true, qos.name});
+    return std::make_unique<dds::Publisher<T>>(*context_.participant, topic, qos);
+  }
+
+  template <class T>
+  std::unique_ptr<dds::Subscription<T>> make_subscription(
+      const std::string& port, const std::string& default_topic, const std::string& qos_profile,
+      typename dds::Subscription<T>::Callback callback = {}) {
+    const std::string topic = topic_for(port, default_topic);
+    const dds::QosProfile& qos = context_.qos->for_topic(topic, qos_profile);
+    ports_.push_back({port, topic, dds::type_support<T>().dds_name, false, qos.name});
+    return std::make_unique<dds::Subscription<T>>(*context_.participant, topic, qos,
+                                                  std::move(callback));
+  }
+
+ private:
+  void run_updates();
+
+  ComponentContext context_;
+  Parameters parameters_;
+  std::vector<PortInfo> ports_;
+  std::atomic<LifecycleState> state_{LifecycleState::unconfigured};
+  double update_rate_hz_ = 0;
+  std::thread update_thread_;
+  std::atomic<bool> running_{false};
+  // Update-loop statistics, written by the update thread only.
+  std::atomic<uint64_t> cycles_{0};
+  std::atomic<uint64_t> deadline_misses_{0};
+  std::atomic<int64_t> period_max_ns_{0};
+  uint64_t status_cycles_ = 0;
+  int64_t status_time_ns_ = 0;
+};
+
+using ComponentFactory = std::function<std::unique_ptr<Component>(const ComponentContext&)>;
+
+/// Registers a component type; returns true so it can initialise a static.
+bool register_component(const std::string& type, ComponentFactory factory);
+/// Throws std::runtime_error naming the known types if `context.type` is not registered.
+std::unique_ptr<Component> create_component(const ComponentContext& context);
+std::vector<std::string> registered_components();
+
+}  // namespace palpate
+
+#define PALPATE_CONCAT_INNER(a, b) a##b
+#define PALPATE_CONCAT(a, b) PALPATE_CONCAT_INNER(a, b)
+#define PALPATE_REGISTER_COMPONENT(Class, TypeName)                                          \
+  namespace {                                                                                \
+  const bool PALPATE_CONCAT(palpate_registered_, __COUNTER__) = ::palpate::register_component( \
+      TypeName,                                                                              \
+      [](const ::palpate::ComponentContext& c) -> std::unique_ptr<::palpate::Component> {     \
+        return std::make_unique<Class>(c);                                                   \
+      });                                                                                    \
+  }

@@ -1,0 +1,158 @@
+#include <palpate/component.hpp>
+
+#include <ctime>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+
+namespace palpate {
+
+const char* to_string(LifecycleState s) {
+  switch (s) {
+    case LifecycleState::unconfigured: return "UNCONFIGURED";
+    case LifecycleState::inactive: return "INACTIVE";
+    case LifecycleState::active: return "ACTIVE";
+    case LifecycleState::finalized: return "FINALIZED";
+    case LifecycleState::error: return "ERROR";
+  }
+  return "UNKNOWN";
+}
+
+Component::Component(const ComponentContext& context)
+    : context_(context), parameters_(context.parameters, context.type + " '" + context.name + "'") {
+  if (!context_.participant) throw std::invalid_argument(context.name + ": no participant");
+  if (!context_.qos) context_.qos = std::make_shared<dds::QosConfig>();
+}
+
+Component::~Component() {
+  running_ = false;
+  if (update_thread_.joinable()) update_thread_.join();
+}
+
+void Component::configure() {
+  if (state_ != LifecycleState::unconfigured)
+    throw std::logic_error(context_.name + ": configure() in state " + to_string(state_));
+  try {
+    on_configure();
+    parameters_.check_all_used();
+    for (const auto& kv : context_.remap) {
+      bool known = false;
+      for (const auto& p : ports_) known = known || p.name == kv.first;
+      if (!known) throw ParameterError(context_.type + " '" + context_.name + "': remap of unknown port '" + kv.first + "'");
+    }
+  } catch (...) {
+    state_ = LifecycleState::error;
+    throw;
+  }
+  state_ = LifecycleState::inactive;
+}
+
+void Component::activate() {
+  if (state_ != LifecycleState::inactive)
+    throw std::logic_error(context_.name + ": activate() in state " + to_string(state_));
+  on_activate();
+  state_ = LifecycleState::active;
+  status_time_ns_ = dds::steady_ns();
+  if (update_rate_hz_ > 0) {
+    running_ = true;
+    update_thread_ = std::thread([this] { run_updates(); });
+  }
+}
+
+void Component::deactivate() {
+  if (state_ != LifecycleState::active) return;
+  running_ = false;
+  if (update_thread_.joinable()) update_thread_.join();
+  on_deactivate();
+  state_ = LifecycleState::inactive;
+}
+
+std::string Component::topic_for(const std::string& port, const std::string& default_topic) const {
+  auto it = context_.remap.find(port);
+  return it != context_.remap.end() ? it->second : default_topic;
+}
+
+void Component::run_updates() {
+  // Absolute deadlines on CLOCK_MONOTONIC, so the rate does not drift with update() time.
+  const int64_t period_ns = static_cast<int64_t>(1e9 / update_rate_hz_);
+  timespec next;
+  clock_gettime(CLOCK_MONOTONIC, &next);
+  const int64_t start_ns = dds::steady_ns();
+  int64_t last_ns = start_ns;
+  while (running_.load(std::memory_order_relaxed)) {
+    next.tv_nsec += period_ns;
+    while (next.tv_nsec >= 1000000000L) {
+      next.tv_nsec -= 1000000000L;
+      ++next.tv_sec;
+    }
+    clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+    const int64_t now = dds::steady_ns();
+    const int64_t period = now - last_ns;
+    last_ns = now;
+    if (period > period_max_ns_.load(std::memory_order_relaxed))
+      period_max_ns_.store(period, std::memory_order_relaxed);
+    if (period * 2 > period_ns * 3) deadline_misses_.fetch_add(1, std::memory_order_relaxed);
+    update((now - start_ns) * 1e-9, period * 1e-9);
+    cycles_.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
+ComponentFigures Component::figures() {
+  ComponentFigures f;
+  f.rate_target_hz = update_rate_hz_;
+  f.cycles = cycles_.load();
+  f.deadline_misses = deadline_misses_.load();
+  f.period_max_s = period_max_ns_.exchange(0) * 1e-9;
+  const int64_t now = dds::steady_ns();
+  if (status_time_ns_ > 0 && now > status_time_ns_)
+    f.rate_measured_hz = double(f.cycles - status_cycles_) / ((now - status_time_ns_) * 1e-9);
+  status_cycles_ = f.cycles;
+  status_time_ns_ = now;
+  add_figures(f);
+  return f;
+}
+
+namespace {
+std::mutex& registry_mutex() {
+  static std::mutex m;
+  return m;
+}
+std::map<std::string, ComponentFactory>& registry() {
+  static std::map<std::string, ComponentFactory> r;
+  return r;
+}
+}  // namespace
+
+bool register_component(const std::string& type, ComponentFactory factory) {
+  std::lock_guard<std::mutex> lock(registry_mutex());
+  if (!registry().emplace(type, std::move(factory)).second) {
+    std::cerr << "palpate: component type '" << type << "' registered twice\n";
+    std::abort();
+  }
+  return true;
+}
+
+std::unique_ptr<Component> create_component(const ComponentContext& context) {
+  ComponentFactory f;
+  {
+    std::lock_guard<std::mutex> lock(registry_mutex());
+    auto it = registry().find(context.type);
+    if (it == registry().end()) {
+      std::string all;
+      for (const auto& kv : registry()) all += (all.empty() ? "" : ", ") + kv.first;
+      throw std::runtime_error("unknown component type '" + context.type + "' (registered: " + all + ")");
+    }
+    f = it->second;
+  }
+  return f(context);
+}
+
+std::vector<std::string> registered_components() {
+  std::lock_guard<std::mutex> lock(registry_mutex());
+  std::vector<std::string> out;
+  for (const auto& kv : registry()) out.push_back(kv.first);
+  return out;
+}
+
+}  // namespace palpate

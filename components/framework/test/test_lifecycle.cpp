@@ -1,0 +1,107 @@
+#include <palpate/component.hpp>
+#include <palpate/msgs.hpp>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+namespace {
+
+// A component that counts its lifecycle calls and updates.
+class Probe : public palpate::Component {
+ public:
+  explicit Probe(const palpate::ComponentContext& c) : Component(c) {}
+  int configured = 0, activated = 0, deactivated = 0;
+  std::atomic<int> updates{0};
+
+ protected:
+  void on_configure() override {
+    ++configured;
+    set_update_rate(params().declare("rate_hz", 200, "Hz", 1, 1000, "rate"));
+    pub_ = make_publisher<std_msgs::msg::dds_::String_>("out", "/probe/out", "default");
+  }
+  void on_activate() override { ++activated; }
+  void update(double, double) override { ++updates; }
+  void on_deactivate() override { ++deactivated; }
+
+ private:
+  std::unique_ptr<palpate::dds::Publisher<std_msgs::msg::dds_::String_>> pub_;
+};
+
+PALPATE_REGISTER_COMPONENT(Probe, "test::Probe")
+
+palpate::ComponentContext context(const std::string& yaml) {
+  static auto participant = [] {
+    palpate::dds::ParticipantOptions o;
+    o.domain_id = 60;  // this test's own domain
+    return palpate::dds::Participant::create(o);
+  }();
+  palpate::ComponentContext c;
+  c.name = "probe";
+  c.type = "test::Probe";
+  c.participant = participant;
+  c.parameters = YAML::Load(yaml);
+  return c;
+}
+
+}  // namespace
+
+TEST(Lifecycle, ConfigureActivateUpdateDeactivate) {
+  auto c = palpate::create_component(context("{rate_hz: 200}"));
+  auto* probe = dynamic_cast<Probe*>(c.get());
+  ASSERT_NE(probe, nullptr);
+  EXPECT_EQ(c->state(), palpate::LifecycleState::unconfigured);
+  c->configure();
+  EXPECT_EQ(c->state(), palpate::LifecycleState::inactive);
+  ASSERT_EQ(c->ports().size(), 1u);
+  EXPECT_EQ(c->ports()[0].topic, "/probe/out");
+  EXPECT_EQ(c->ports()[0].type_name, "std_msgs::msg::dds_::String_");
+  EXPECT_TRUE(c->ports()[0].output);
+  c->activate();
+  EXPECT_EQ(c->state(), palpate::LifecycleState::active);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  c->deactivate();
+  EXPECT_EQ(c->state(), palpate::LifecycleState::inactive);
+  const int n = probe->updates.load();
+  EXPECT_GT(n, 20);   // ~60 expected at 200 Hz over 0.3 s
+  EXPECT_LT(n, 100);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_EQ(probe->updates.load(), n) << "update() ran after deactivate()";
+  EXPECT_EQ(probe->configured, 1);
+  EXPECT_EQ(probe->activated, 1);
+  EXPECT_EQ(probe->deactivated, 1);
+}
+
+TEST(Lifecycle, BadParameterFailsConfigureAndEntersError) {
+  auto c = palpate::create_component(context("{rate_hz: 5000}"));
+  EXPECT_THROW(c->configure(), palpate::ParameterError);
+  EXPECT_EQ(c->state(), palpate::LifecycleState::error);
+  EXPECT_THROW(c->activate(), std::logic_error);
+}
+
+TEST(Lifecycle, RemapOfUnknownPortFails) {
+  auto ctx = context("{}");
+  ctx.remap["nope"] = "/x";
+  auto c = palpate::create_component(ctx);
+  EXPECT_THROW(c->configure(), palpate::ParameterError);
+}
+
+TEST(Lifecycle, RemapChangesTopic) {
+  auto ctx = context("{}");
+  ctx.remap["out"] = "/elsewhere";
+  auto c = palpate::create_component(ctx);
+  c->configure();
+  EXPECT_EQ(c->ports()[0].topic, "/elsewhere");
+}
+
+TEST(Registry, UnknownTypeNamesRegisteredOnes) {
+  auto ctx = context("{}");
+  ctx.type = "test::Nope";
+  try {
+    palpate::create_component(ctx);
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("test::Probe"), std::string::npos) << e.what();
+  }
+}

@@ -1,0 +1,44 @@
+# QoS profiles (palpate::dds::QosConfig). Times in ms; 0 or absent = infinite.
+# A topic listed under `topics` uses that profile; other topics use the profile their port
+# names in code; `default_profile` is for anything else.
+profiles:
+  # The haptic loop at 500 Hz – 1 kHz: newest sample only, never retransmit stale data.
+  loop:
+    reliability: best_effort
+    durability: volatile
+    history: keep_last
+    depth: 1
+    deadline_ms: 10
+  # Commands to a real dVRK: its ROS 2 bridge subscribes RELIABLE, depth 1.
+  command_reliable:
+    reliability: reliable
+    durability: volatile
+    history: keep_last
+    depth: 1
+  # Scene meshes and other state a late joiner needs: the latest, kept for newcomers.
+  scene:
+    reliability: reliable
+    durability: transient_local
+    history: keep_last
+    depth: 1
+  # ROS 2's rmw_qos_profile_sensor_data and rmw_qos_profile_default, for ROS 2 peers.
+  sensor_data:
+    reliability: best_effort
+    durability: volatile
+    history: keep_last
+    depth: 5
+  default:
+    reliability: reliable
+    durability: volatile
+    history: keep_last
+    depth: 10
+  # Component status: low rate, reliable, latest per writer for late monitors.
+  status:
+    base: default
+    depth: 1
+default_profile: default
+topics:
+  /MTMR/servo_jf: command_reliable
+  /MTMR/body/servo_cf: command_reliable
+  /PSM1/servo_cp: command_reliable
+  /palpate/status: status

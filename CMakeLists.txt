@@ -21,6 +21,8 @@ find_package(GTest REQUIRED)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
 include(GNUInstallDirs)
+# Installed programs find palpate's libraries without LD_LIBRARY_PATH.
+set(CMAKE_INSTALL_RPATH "${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}")
 enable_testing()
 include(cmake/PalpateIdl.cmake)
 include(cmake/PalpateComponent.cmake)

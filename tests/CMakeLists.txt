@@ -11,3 +11,8 @@ set_tests_properties(interop.type_roundtrip PROPERTIES TIMEOUT 180)
 add_test(NAME launcher.unit
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/launcher/test_launcher.py)
 set_tests_properties(launcher.unit PROPERTIES TIMEOUT 120)
+
+add_test(NAME graph.launch_and_cli
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/graph/test_graph.py
+                 $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate>)
+set_tests_properties(graph.launch_and_cli PROPERTIES TIMEOUT 180)

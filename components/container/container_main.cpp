@@ -80,7 +80,7 @@ palpate::ComponentContext context_from(const YAML::Node& c, const std::string& p
   ctx.process = process;
   ctx.participant = participant;
   ctx.qos = qos;
-  ctx.parameters = c["parameters"];
+  ctx.parameters = c["parameters"] ? YAML::Clone(c["parameters"]) : YAML::Node(YAML::NodeType::Map);
   if (const YAML::Node r = c["remap"]) {
     if (!r.IsMap()) throw std::runtime_error(ctx.name + ": remap must be a mapping port: topic");
     for (const auto& kv : r) ctx.remap[kv.first.as<std::string>()] = kv.second.as<std::string>();

@@ -7,7 +7,8 @@ namespace palpate {
 
 Parameters::Parameters(YAML::Node values, std::string owner)
     : values_(std::move(values)), owner_(std::move(owner)) {
-  if (values_ && !values_.IsNull() && !values_.IsMap())
+  if (!values_.IsDefined()) values_ = YAML::Node(YAML::NodeType::Map);
+  if (!values_.IsNull() && !values_.IsMap())
     throw ParameterError(owner_ + ": parameters must be a mapping of name: value");
 }
 
@@ -18,7 +19,8 @@ void Parameters::fail(const std::string& name, const std::string& what) const {
 YAML::Node Parameters::node(const std::string& name) {
   used_.insert(name);
   if (!values_ || values_.IsNull() || !values_.IsMap()) return YAML::Node();
-  return values_[name];
+  const YAML::Node& values = values_;
+  return values[name];
 }
 
 namespace {

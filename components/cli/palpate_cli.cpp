@@ -1,0 +1,234 @@
+// palpate: inspect a running graph over DDS, on either vendor (in the spirit of `ros2 topic`).
+//
+//   palpate topic list              topics with type names and endpoint counts
+//   palpate topic info TOPIC        endpoints of a topic: kind, vendor, QoS
+//   palpate topic echo TOPIC [-n N] decoded samples of a known type, as YAML
+//   palpate topic hz TOPIC          rate and period jitter, once a second
+// Options: --backend fastdds|cyclonedds  --domain N  --wait S (discovery time)  --duration S
+#include <palpate/dds/generic.hpp>
+#include <palpate/msgs.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdlib>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+using namespace palpate;
+
+namespace {
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop = true; }
+
+struct Args {
+  std::vector<std::string> positional;
+  std::string backend;
+  int domain = -1;
+  double wait_s = 1.5;
+  double duration_s = 0;
+  long count = 0;
+};
+
+[[noreturn]] void usage(const std::string& what) {
+  std::cerr << "palpate: " << what << "\n"
+            << "usage: palpate topic list|info TOPIC|echo TOPIC [-n N]|hz TOPIC  "
+               "[--backend B] [--domain N] [--wait S] [--duration S]\n";
+  std::exit(2);
+}
+
+Args parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) usage(k + " needs a value");
+      return argv[++i];
+    };
+    if (k == "--backend") a.backend = value();
+    else if (k == "--domain") a.domain = std::atoi(value().c_str());
+    else if (k == "--wait") a.wait_s = std::atof(value().c_str());
+    else if (k == "--duration") a.duration_s = std::atof(value().c_str());
+    else if (k == "-n" || k == "--count") a.count = std::atol(value().c_str());
+    else if (!k.empty() && k[0] == '-') usage("unknown option " + k);
+    else a.positional.push_back(k);
+  }
+  return a;
+}
+
+void sleep_s(double s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(s);
+  while (!g_stop && std::chrono::steady_clock::now() < end)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+}
+
+std::string qos_text(const dds::QosProfile& q) {
+  std::ostringstream s;
+  s << to_string(q.reliability) << ", " << to_string(q.durability);
+  if (q.deadline_s > 0) s << ", deadline " << q.deadline_s * 1e3 << " ms";
+  if (q.lease_s > 0) s << ", lease " << q.lease_s * 1e3 << " ms";
+  return s.str();
+}
+
+/// The type name writers (else readers) of `topic` announce; waits up to `wait_s`.
+std::string discover_type(dds::Participant& p, const std::string& topic, double wait_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(std::max(wait_s, 3.0));
+  while (!g_stop) {
+    std::string any;
+    for (const auto& e : p.endpoints()) {
+      if (e.topic != topic || e.local) continue;
+      if (e.kind == dds::EndpointInfo::Kind::writer) return e.type_name;
+      any = e.type_name;
+    }
+    if (!any.empty() && std::chrono::steady_clock::now() > end) return any;
+    if (std::chrono::steady_clock::now() > end) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return "";
+}
+
+/// A reader QoS that matches any writer: best effort, volatile, no deadline.
+dds::QosProfile permissive() {
+  dds::QosProfile q = dds::ros2_sensor_data();
+  q.name = "palpate_cli";
+  q.depth = 100;
+  return q;
+}
+
+int topic_list(dds::Participant& p, const Args& a) {
+  sleep_s(a.wait_s);
+  struct Row { std::string type; int writers = 0, readers = 0; };
+  std::map<std::string, Row> rows;
+  for (const auto& e : p.endpoints()) {
+    if (e.local) continue;
+    Row& r = rows[e.topic];
+    if (r.type.empty()) r.type = e.type_name;
+    (e.kind == dds::EndpointInfo::Kind::writer ? r.writers : r.readers)++;
+  }
+  for (const auto& [topic, r] : rows)
+    std::cout << topic << "  [" << r.type << "]  writers: " << r.writers << "  readers: " << r.readers << "\n";
+  return 0;
+}
+
+int topic_info(dds::Participant& p, const Args& a, const std::string& topic) {
+  sleep_s(a.wait_s);
+  int n = 0;
+  for (const auto& e : p.endpoints()) {
+    if (e.topic != topic || e.local) continue;
+    ++n;
+    std::cout << (e.kind == dds::EndpointInfo::Kind::writer ? "writer" : "reader") << "  " << e.guid
+              << "\n  type: " << e.type_name << "\n  dds topic: " << e.dds_topic << "\n  vendor: " << e.vendor
+              << "\n  qos: " << qos_text(e.qos) << "\n";
+  }
+  if (n == 0) {
+    std::cerr << "palpate: no endpoints on " << topic << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+int topic_echo(dds::Participant& p, const Args& a, const std::string& topic) {
+  const std::string type = discover_type(p, topic, a.wait_s);
+  if (type.empty()) {
+    std::cerr << "palpate: no endpoint on " << topic << " found\n";
+    return 1;
+  }
+  const dds::TypeEntry* entry = msgs::find_type(type);
+  if (!entry) {
+    std::cerr << "palpate: type " << type << " of " << topic << " is not one of palpate's IDL types\n";
+    return 1;
+  }
+  std::mutex m;
+  long printed = 0;
+  dds::GenericSubscription sub(p, topic, *entry->support, permissive(),
+                               [&](const void* sample, const uint8_t*, size_t, const dds::SampleInfo&) {
+                                 std::lock_guard<std::mutex> lock(m);
+                                 if (a.count > 0 && printed >= a.count) return;
+                                 entry->print_yaml(std::cout, sample);
+                                 std::cout << "---" << std::endl;
+                                 if (++printed == a.count) g_stop = true;
+                               });
+  const auto start = std::chrono::steady_clock::now();
+  while (!g_stop) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (a.duration_s > 0 && std::chrono::steady_clock::now() - start > std::chrono::duration<double>(a.duration_s)) break;
+  }
+  return 0;
+}
+
+int topic_hz(dds::Participant& p, const Args& a, const std::string& topic) {
+  const std::string type = discover_type(p, topic, a.wait_s);
+  const dds::TypeEntry* entry = type.empty() ? nullptr : msgs::find_type(type);
+  if (!entry) {
+    std::cerr << "palpate: no known type on " << topic << (type.empty() ? "" : " (" + type + ")") << "\n";
+    return 1;
+  }
+  std::mutex m;
+  std::vector<int64_t> arrivals;
+  dds::GenericSubscription sub(p, topic, *entry->support, permissive(),
+                               [&](const void*, const uint8_t*, size_t, const dds::SampleInfo& info) {
+                                 std::lock_guard<std::mutex> lock(m);
+                                 arrivals.push_back(info.reception_steady_ns);
+                               });
+  const auto start = std::chrono::steady_clock::now();
+  while (!g_stop) {
+    sleep_s(1.0);
+    std::vector<int64_t> t;
+    {
+      std::lock_guard<std::mutex> lock(m);
+      t.swap(arrivals);
+    }
+    if (t.size() < 2) {
+      std::cout << topic << ": no samples" << std::endl;
+    } else {
+      std::vector<double> dt;
+      for (size_t i = 1; i < t.size(); ++i) dt.push_back((t[i] - t[i - 1]) * 1e-9);
+      double mean = 0;
+      for (double d : dt) mean += d;
+      mean /= dt.size();
+      double var = 0;
+      for (double d : dt) var += (d - mean) * (d - mean);
+      const double sd = std::sqrt(var / dt.size());
+      const auto [mn, mx] = std::minmax_element(dt.begin(), dt.end());
+      std::cout << std::fixed << std::setprecision(1) << topic << ": rate " << 1.0 / mean << " Hz  period min "
+                << *mn * 1e3 << std::setprecision(3) << " ms  max " << *mx * 1e3 << " ms  jitter (sd) "
+                << sd * 1e3 << " ms  samples " << t.size() << std::endl;
+    }
+    if (a.duration_s > 0 && std::chrono::steady_clock::now() - start > std::chrono::duration<double>(a.duration_s)) break;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Args a = parse(argc, argv);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  if (a.positional.empty()) usage("missing command");
+  try {
+    dds::ParticipantOptions o = dds::options_from_env();
+    if (!a.backend.empty()) o.backend = dds::parse_backend(a.backend);
+    if (a.domain >= 0) o.domain_id = a.domain;
+    o.name = "palpate_cli";
+    const auto& pos = a.positional;
+    if (pos[0] != "topic") usage("unknown command '" + pos[0] + "'");
+    if (pos.size() < 2) usage("topic needs a subcommand");
+    auto p = dds::Participant::create(o);
+    if (pos[1] == "list") return topic_list(*p, a);
+    if (pos.size() < 3) usage("topic " + pos[1] + " needs a TOPIC");
+    if (pos[1] == "info") return topic_info(*p, a, pos[2]);
+    if (pos[1] == "echo") return topic_echo(*p, a, pos[2]);
+    if (pos[1] == "hz") return topic_hz(*p, a, pos[2]);
+    usage("unknown topic subcommand '" + pos[1] + "'");
+  } catch (const std::exception& e) {
+    std::cerr << "palpate: error: " << e.what() << "\n";
+    return 2;
+  }
+}

@@ -1,0 +1,98 @@
+#!/usr/bin/python3
+"""A launched two-process graph (Fast DDS source → Cyclone DDS relay) reaches steady data
+flow at 1 kHz, is visible to the CLI on both vendors, and shuts down cleanly on SIGINT.
+Every registered component loads by name and runs alone.
+
+usage: test_graph.py CONTAINER CLI
+"""
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CONTAINER = CLI = None
+DOMAIN = 44  # this test's domains: 44, 45
+
+
+def env(domain):
+    e = dict(os.environ)
+    e["PALPATE_DOMAIN_ID"] = str(domain)
+    return e
+
+
+class Graph(unittest.TestCase):
+    def test_two_process_graph_flows_and_stops_cleanly(self):
+        graph = f"""
+domain: {DOMAIN}
+processes:
+  - name: arm
+    backend: fastdds
+    components:
+      - {{type: palpate::JointStateSource, name: src, parameters: {{rate_hz: 1000}},
+         remap: {{joint_states: /g{os.getpid()}/js}}}}
+  - name: relay
+    backend: cyclonedds
+    components:
+      - {{type: palpate::JointStateRelay, name: relay,
+         remap: {{input: /g{os.getpid()}/js, output: /g{os.getpid()}/relayed}}}}
+"""
+        with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as f:
+            f.write(graph)
+        launcher = subprocess.Popen([os.path.join(ROOT, "bringup", "launch"), f.name, "--container", CONTAINER],
+                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        try:
+            hz = subprocess.run([CLI, "topic", "hz", f"/g{os.getpid()}/relayed", "--duration", "3",
+                                 "--backend", "fastdds"], capture_output=True, text=True, timeout=40, env=env(DOMAIN))
+            rates = [float(m) for m in re.findall(r"rate ([0-9.]+) Hz", hz.stdout)]
+            self.assertTrue(rates, hz.stdout + hz.stderr)
+            self.assertGreater(max(rates), 800, hz.stdout)   # 1 kHz source, relayed across vendors
+            self.assertLess(max(rates), 1200, hz.stdout)
+            listing = subprocess.run([CLI, "topic", "list", "--backend", "cyclonedds"], capture_output=True,
+                                     text=True, timeout=30, env=env(DOMAIN)).stdout
+            self.assertIn(f"/g{os.getpid()}/js  [sensor_msgs::msg::dds_::JointState_]", listing)
+            self.assertIn("/palpate/status", listing)
+        finally:
+            launcher.send_signal(signal.SIGINT)
+            out, _ = launcher.communicate(timeout=30)
+        self.assertEqual(launcher.returncode, 0, out)
+        self.assertIn("[launch] stopped", out)
+        self.assertIn("[arm] palpate_container: stopped", out)
+        self.assertIn("[relay] palpate_container: stopped", out)
+        os.unlink(f.name)
+
+    def test_every_registered_component_runs_alone(self):
+        names = subprocess.run([CONTAINER, "--list"], capture_output=True, text=True, check=True).stdout.split()
+        self.assertIn("palpate::JointStateSource", names)
+        self.assertIn("palpate::JointStateRelay", names)
+        for n in names:
+            r = subprocess.run([CONTAINER, "--component", n, "--duration", "0.5", "--domain", str(DOMAIN + 1)],
+                               capture_output=True, text=True, timeout=30)
+            self.assertEqual(r.returncode, 0, f"{n}: {r.stderr}")
+            self.assertIn("1 component(s) active", r.stderr)
+
+    def test_bad_parameter_is_a_clear_error(self):
+        with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as f:
+            f.write("rate_hz: 99999\n")
+        r = subprocess.run([CONTAINER, "--component", "palpate::JointStateSource", "--params", f.name,
+                            "--domain", str(DOMAIN + 1)], capture_output=True, text=True, timeout=30)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("parameter 'rate_hz'", r.stderr)
+        r = subprocess.run([CONTAINER, "--component", "palpate::Nope", "--domain", str(DOMAIN + 1)],
+                           capture_output=True, text=True, timeout=30)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("unknown component type 'palpate::Nope'", r.stderr)
+        r = subprocess.run([CONTAINER, "--component", "palpate::JointStateSource", "--qos", "/nonexistent.yaml"],
+                           capture_output=True, text=True, timeout=30)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("cannot read the QoS file", r.stderr)
+        os.unlink(f.name)
+
+
+if __name__ == "__main__":
+    CONTAINER, CLI = sys.argv.pop(1), sys.argv.pop(1)
+    unittest.main(verbosity=2)

@@ -104,12 +104,12 @@ ComponentFigures Component::figures() {
   f.cycles = cycles_.load();
   f.deadline_misses = deadline_misses_.load();
   f.period_max_s = period_max_ns_.exchange(0) * 1e-9;
+  add_figures(f);  // event-driven components count their own cycles
   const int64_t now = dds::steady_ns();
   if (status_time_ns_ > 0 && now > status_time_ns_)
     f.rate_measured_hz = double(f.cycles - status_cycles_) / ((now - status_time_ns_) * 1e-9);
   status_cycles_ = f.cycles;
   status_time_ns_ = now;
-  add_figures(f);
   return f;
 }
 

@@ -34,7 +34,8 @@ function(palpate_idl_generate idl_root)
       if(dir STREQUAL pkg)
         get_filename_component(name ${f} NAME_WE)
         list(APPEND pkg_files ${f})
-        list(APPEND pkg_outputs ${fast_dir}/${pkg}/${name}.h ${fast_dir}/${pkg}/${name}.cxx)
+        list(APPEND pkg_outputs ${fast_dir}/${pkg}/${name}.h ${fast_dir}/${pkg}/${name}.cxx
+                                ${fast_dir}/${pkg}/${name}PubSubTypes.h ${fast_dir}/${pkg}/${name}PubSubTypes.cxx)
         list(APPEND fast_sources ${fast_dir}/${pkg}/${name}.cxx)
         list(APPEND cyc_sources ${cyc_dir}/${pkg}/${name}.c)
         add_custom_command(

@@ -15,3 +15,17 @@ target_compile_definitions(test_dds PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE
 target_link_libraries(test_dds PRIVATE palpate_dds palpate_msgs GTest::gtest_main)
 add_test(NAME dds.unit COMMAND test_dds)
 set_tests_properties(dds.unit PROPERTIES TIMEOUT 120)
+
+# Latency benchmark: palpate's layer vs the raw vendor APIs, measured in the same run.
+set(joint_state_pubsub ${CMAKE_BINARY_DIR}/idl_gen/fastdds/sensor_msgs/msg/JointStatePubSubTypes.cxx)
+set_source_files_properties(${joint_state_pubsub} PROPERTIES GENERATED TRUE)
+# The raw-Cyclone side is C in its own library: idlc's and fastddsgen's headers share names.
+add_library(palpate_bench_raw_cyclone STATIC bench/raw_cyclone.c)
+target_link_libraries(palpate_bench_raw_cyclone PRIVATE palpate_msgs_c)
+add_executable(palpate_latency_bench bench/latency_bench.cpp ${joint_state_pubsub})
+add_dependencies(palpate_latency_bench palpate_msgs)
+target_link_libraries(palpate_latency_bench PRIVATE palpate_dds palpate_msgs palpate_bench_raw_cyclone fastrtps)
+install(TARGETS palpate_latency_bench RUNTIME DESTINATION lib/palpate)
+# A smoke run (few samples, no timing assertion): the benchmark runs end to end on both vendors.
+add_test(NAME dds.latency_bench_smoke COMMAND palpate_latency_bench --samples 100 --domain 91)
+set_tests_properties(dds.latency_bench_smoke PROPERTIES TIMEOUT 300)

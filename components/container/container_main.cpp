@@ -20,6 +20,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
+#include <map>
 #include <thread>
 
 namespace {
@@ -162,6 +163,22 @@ int main(int argc, char** argv) {
   dds::Publisher<palpate_msgs::msg::dds_::ComponentStatus_> status_pub(
       *participant, "/palpate/status", dds::ros2_default());
   palpate_msgs::msg::dds_::ComponentStatus_ status;
+  // Incompatible QoS silently stops data in DDS; say so, once per new event, per port.
+  std::map<std::string, uint64_t> incompatible_reported;
+  auto report_qos = [&](const Component& c) {
+    for (const auto& port : c.ports()) {
+      if (!port.status) continue;
+      const dds::EndpointStatus st = port.status();
+      uint64_t& seen = incompatible_reported[c.context().name + "/" + port.name];
+      if (st.incompatible_qos > seen) {
+        seen = st.incompatible_qos;
+        std::cerr << "palpate_container: incompatible QoS on " << port.topic << " (" << c.context().name
+                  << "." << port.name << ", " << (port.output ? "writer" : "reader") << " profile '"
+                  << port.qos_profile << "'): policy " << st.last_incompatible_policy << ", "
+                  << st.incompatible_qos << " event(s)" << std::endl;
+      }
+    }
+  };
   const auto start = std::chrono::steady_clock::now();
   auto next_status = start;
   while (!g_stop) {
@@ -171,6 +188,7 @@ int main(int argc, char** argv) {
     if (now < next_status) continue;
     next_status = now + std::chrono::seconds(1);
     for (auto& c : components) {
+      report_qos(*c);
       const ComponentFigures f = c->figures();
       const int64_t t = dds::now_ns();
       status.header().stamp().sec(static_cast<int32_t>(t / 1000000000));

@@ -65,6 +65,33 @@ processes:
         self.assertIn("[relay] palpate_container: stopped", out)
         os.unlink(f.name)
 
+    def test_incompatible_qos_is_reported_by_topic_and_policy(self):
+        # The relay's input asks for reliable delivery; the source offers best effort.
+        topic = f"/q{os.getpid()}/js"
+        graph = f"""
+domain: {DOMAIN + 1}
+processes:
+  - name: arm
+    backend: fastdds
+    components:
+      - {{type: palpate::JointStateSource, name: src, parameters: {{rate_hz: 100}}, remap: {{joint_states: {topic}}}}}
+  - name: relay
+    backend: cyclonedds
+    qos_overrides: {{{topic}: command_reliable}}
+    components:
+      - {{type: palpate::JointStateRelay, name: relay, remap: {{input: {topic}, output: /q{os.getpid()}/out}}}}
+"""
+        with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as f:
+            f.write(graph)
+        self.addCleanup(os.unlink, f.name)
+        r = subprocess.run([os.path.join(ROOT, "bringup", "launch"), f.name, "--container", CONTAINER,
+                            "--duration", "4"], capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 0, r.stdout)
+        self.assertRegex(r.stdout, rf"\[relay\] palpate_container: incompatible QoS on {topic} "
+                                   r"\(relay.input, reader profile 'command_reliable'\): policy RELIABILITY")
+        self.assertRegex(r.stdout, rf"\[arm\] palpate_container: incompatible QoS on {topic} "
+                                   r"\(src.joint_states, writer profile 'loop'\): policy RELIABILITY")
+
     def test_every_registered_component_runs_alone(self):
         names = subprocess.run([CONTAINER, "--list"], capture_output=True, text=True, check=True).stdout.split()
         self.assertIn("palpate::JointStateSource", names)

@@ -11,7 +11,8 @@
 //
 // Ports (publishers and subscriptions) are declared through make_publisher/make_subscription
 // so the graph can be printed from them; their QoS comes from the QoS file by topic, else
-// from the profile the port names.
+// from the profile the port names. The component owns the returned endpoint and must keep
+// it for its lifetime (the port's status() reads it).
 #pragma once
 
 #include <palpate/dds/participant.hpp>
@@ -46,6 +47,7 @@ struct PortInfo {
   std::string type_name;
   bool output = false;
   std::string qos_profile;
+  std::function<dds::EndpointStatus()> status;  ///< matched, incompatible QoS, deadline misses
 };
 
 /// Figures a component reports in its ComponentStatus.
@@ -99,8 +101,11 @@ class Component {
                                                     const std::string& qos_profile) {
     const std::string topic = topic_for(port, default_topic);
     const dds::QosProfile& qos = context_.qos->for_topic(topic, qos_profile);
-    ports_.push_back({port, topic, dds::type_support<T>().dds_name, true, qos.name});
-    return std::make_unique<dds::Publisher<T>>(*context_.participant, topic, qos);
+    auto pub = std::make_unique<dds::Publisher<T>>(*context_.participant, topic, qos);
+    const dds::Publisher<T>* raw = pub.get();
+    ports_.push_back({port, topic, dds::type_support<T>().dds_name, true, qos.name,
+                      [raw] { return raw->status(); }});
+    return pub;
   }
 
   template <class T>
@@ -109,9 +114,12 @@ class Component {
       typename dds::Subscription<T>::Callback callback = {}) {
     const std::string topic = topic_for(port, default_topic);
     const dds::QosProfile& qos = context_.qos->for_topic(topic, qos_profile);
-    ports_.push_back({port, topic, dds::type_support<T>().dds_name, false, qos.name});
-    return std::make_unique<dds::Subscription<T>>(*context_.participant, topic, qos,
-                                                  std::move(callback));
+    auto sub = std::make_unique<dds::Subscription<T>>(*context_.participant, topic, qos,
+                                                      std::move(callback));
+    const dds::Subscription<T>* raw = sub.get();
+    ports_.push_back({port, topic, dds::type_support<T>().dds_name, false, qos.name,
+                      [raw] { return raw->status(); }});
+    return sub;
   }
 
  private:

@@ -432,15 +432,37 @@ int main(int argc, char** argv) {
   size_t samples = 6000;
   int domain = 90;
   std::string only;
+  std::string single;  // BACKEND:raw|palpate:intra|inter:flat|1khz — one run, no table
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i];
     if (k == "--samples") samples = std::strtoul(argv[i + 1], nullptr, 10);
     else if (k == "--domain") domain = std::atoi(argv[i + 1]);
     else if (k == "--only") only = argv[i + 1];
+    else if (k == "--config") single = argv[i + 1];
     else {
-      std::cerr << "usage: palpate_latency_bench [--samples N] [--domain D] [--only fastdds|cyclonedds]\n";
+      std::cerr << "usage: palpate_latency_bench [--samples N] [--domain D] [--only fastdds|cyclonedds]"
+                   " [--config BACKEND:raw|palpate:intra|inter:flat|1khz]\n";
       return 2;
     }
+  }
+  if (!single.empty()) {
+    // One configuration, for instruction counting under callgrind (see bench/instructions.sh).
+    std::vector<std::string> f;
+    size_t pos = 0;
+    while (pos <= single.size()) {
+      const size_t colon = single.find(':', pos);
+      f.push_back(single.substr(pos, colon == std::string::npos ? std::string::npos : colon - pos));
+      if (colon == std::string::npos) break;
+      pos = colon + 1;
+    }
+    if (f.size() != 4) {
+      std::cerr << "--config needs BACKEND:PATH:PLACE:RATE\n";
+      return 2;
+    }
+    const Config c{palpate::dds::parse_backend(f[0]), f[1] == "raw", f[2] == "inter", f[3] == "1khz" ? 1000.0 : 0.0};
+    const Result r = run_config(c, samples, domain, "/bench" + std::to_string(getpid()));
+    std::printf("%s: %zu round trips, median %.1f us\n", single.c_str(), r.n, r.median_us);
+    return r.n > 0 ? 0 : 1;
   }
   std::printf("round trip of a 7-joint sensor_msgs/JointState, %zu samples per row (two runs of %zu after 200 warm-up each), µs\n",
               samples, samples / 2);

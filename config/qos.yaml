@@ -42,3 +42,9 @@ topics:
   /MTMR/body/servo_cf: command_reliable
   /PSM1/servo_cp: command_reliable
   /palpate/status: status
+# Participant transport: `loopback` (127.0.0.1 only, the default for local runs and tests)
+# or `network` (all interfaces, multicast discovery: a graph across machines).
+# shared_memory adds Fast DDS's shared-memory transport between processes of one host.
+transport:
+  kind: loopback
+  shared_memory: false

@@ -23,3 +23,9 @@ add_test(NAME interop.third_party_raw_cyclone
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/interop/test_third_party.py
                  $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate> $<TARGET_FILE:raw_cyclone_echo>)
 set_tests_properties(interop.third_party_raw_cyclone PROPERTIES TIMEOUT 180)
+
+add_test(NAME graph.shared_memory_cleanup
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/graph/test_shared_memory.py
+                 $<TARGET_FILE:palpate_container>)
+# It checks /dev/shm as a whole, so no other Fast DDS shared-memory user may run beside it.
+set_tests_properties(graph.shared_memory_cleanup PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)

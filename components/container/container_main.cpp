@@ -110,11 +110,15 @@ int main(int argc, char** argv) {
   std::vector<std::unique_ptr<Component>> components;
   std::shared_ptr<dds::Participant> participant;
   try {
-    dds::ParticipantOptions opts = dds::options_from_env();
-    if (!args.backend.empty()) opts.backend = dds::parse_backend(args.backend);
-    if (args.domain >= 0) opts.domain_id = args.domain;
     auto qos = std::make_shared<dds::QosConfig>(
         dds::QosConfig::load_file(args.qos.empty() ? default_qos_file() : args.qos));
+    // Transport from the QoS file, then the environment, then the command line.
+    dds::ParticipantOptions base;
+    base.transport = dds::parse_transport(qos->transport_kind());
+    base.shared_memory = qos->shared_memory();
+    dds::ParticipantOptions opts = dds::options_from_env(base);
+    if (!args.backend.empty()) opts.backend = dds::parse_backend(args.backend);
+    if (args.domain >= 0) opts.domain_id = args.domain;
 
     std::vector<YAML::Node> specs;
     std::string process = args.process;

@@ -15,6 +15,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TopicDataType.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
 #include <cmath>
@@ -202,6 +203,15 @@ class FastParticipant : public Participant, public fdds::DomainParticipantListen
       frtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
       pqos.wire_protocol().builtin.initialPeersList.push_back(peer);
     }
+    if (o.transport == Transport::network) {
+      // UDP on every interface; shared memory only if asked for (no /dev/shm segments else).
+      pqos.transport().use_builtin_transports = false;
+      pqos.transport().user_transports.push_back(
+          std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
+    }
+    if (o.shared_memory)
+      pqos.transport().user_transports.push_back(
+          std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
     participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(
         o.domain_id, pqos, this, fdds::StatusMask::none());
     if (!participant_) throw DdsError("Fast DDS: cannot create a participant on domain " +

@@ -29,9 +29,8 @@ Transport parse_transport(const std::string& name) {
   throw DdsError("unknown transport '" + name + "' (expected loopback or network)");
 }
 
-ParticipantOptions options_from_env() {
-  ParticipantOptions o;
-  o.backend = backend_from_env();
+ParticipantOptions options_from_env(ParticipantOptions o) {
+  if (const char* b = std::getenv("PALPATE_DDS_BACKEND"); b && *b) o.backend = parse_backend(b);
   if (const char* d = std::getenv("PALPATE_DOMAIN_ID"); d && *d) {
     char* end = nullptr;
     const long v = std::strtol(d, &end, 10);

@@ -164,8 +164,9 @@ QosConfig QosConfig::load_string(const std::string& yaml, const std::string& ori
   if (!root.IsMap()) throw QosError(origin + ": expected a mapping with 'profiles' and 'topics'");
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();
-    if (key != "profiles" && key != "topics" && key != "default_profile")
-      fail(origin, "top level", "unknown key '" + key + "' (expected profiles, topics, default_profile)");
+    if (key != "profiles" && key != "topics" && key != "default_profile" && key != "transport")
+      fail(origin, "top level",
+           "unknown key '" + key + "' (expected profiles, topics, default_profile, transport)");
   }
   const YAML::Node profiles = root["profiles"];
   if (!profiles || !profiles.IsMap()) fail(origin, "profiles", "missing or not a mapping");
@@ -181,6 +182,24 @@ QosConfig QosConfig::load_string(const std::string& yaml, const std::string& ori
     }
     const QosProfile p = parse_profile(name, kv.second, origin, start);
     config.profiles_[name] = p;
+  }
+  if (const YAML::Node t = root["transport"]) {
+    if (!t.IsMap()) fail(origin, "transport", "expected a mapping {kind, shared_memory}");
+    for (const auto& kv : t) {
+      const std::string key = kv.first.as<std::string>();
+      if (key != "kind" && key != "shared_memory")
+        fail(origin, "transport", "unknown key '" + key + "' (expected kind, shared_memory)");
+    }
+    if (t["kind"])
+      config.transport_kind_ = parse_enum<std::string>(t["kind"], origin, "transport.kind",
+                                                       {{"loopback", "loopback"}, {"network", "network"}});
+    if (t["shared_memory"]) {
+      try {
+        config.shared_memory_ = t["shared_memory"].as<bool>();
+      } catch (const YAML::Exception&) {
+        fail(origin, "transport.shared_memory", "expected true or false");
+      }
+    }
   }
   if (root["default_profile"]) {
     const std::string d = root["default_profile"].as<std::string>();

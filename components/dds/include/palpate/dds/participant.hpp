@@ -46,11 +46,14 @@ struct ParticipantOptions {
   Backend backend = Backend::fast_dds;
   Transport transport = Transport::loopback;
   std::string name = "palpate";
+  /// Fast DDS only: also use its shared-memory transport between processes of this host
+  /// (segments live in /dev/shm; `fastdds shm clean` removes those of killed processes).
+  bool shared_memory = false;
   /// Highest participant index probed on loopback (both vendors use port 7410 + 2·index).
   int max_participants_per_domain = 32;
 };
-/// Options from $PALPATE_DDS_BACKEND, $PALPATE_DOMAIN_ID and $PALPATE_TRANSPORT.
-ParticipantOptions options_from_env();
+/// Options from $PALPATE_DDS_BACKEND, $PALPATE_DOMAIN_ID and $PALPATE_TRANSPORT, over `base`.
+ParticipantOptions options_from_env(ParticipantOptions base = {});
 
 /// "/a/b" → "rt/a/b". Throws DdsError on a name ROS 2 would reject.
 std::string dds_topic_name(const std::string& ros_topic);

@@ -7,6 +7,7 @@
 //   topics:
 //     /MTMR/measured_js: loop
 //   default_profile: default
+//   transport: {kind: loopback, shared_memory: false}   # participant transport choices
 // Times are milliseconds (0 or absent: infinite). Every key is checked; a misspelt key,
 // an unknown profile or an out-of-range value is a QosError naming the file and the key.
 #pragma once
@@ -71,12 +72,17 @@ class QosConfig {
   void assign(const std::string& topic, const std::string& profile_name);
   std::vector<std::string> profile_names() const;
   const std::string& origin() const { return origin_; }
+  /// The file's `transport:` section: "loopback" or "network", and Fast DDS shared memory.
+  const std::string& transport_kind() const { return transport_kind_; }
+  bool shared_memory() const { return shared_memory_; }
 
  private:
   std::map<std::string, QosProfile> profiles_;
   std::map<std::string, std::string> topics_;
   std::string default_profile_ = "default";
   std::string origin_ = "<built-in>";
+  std::string transport_kind_ = "loopback";
+  bool shared_memory_ = false;
 };
 
 /// Standard DDS QoS policy name for a policy id (as in the incompatible-QoS statuses).

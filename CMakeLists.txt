@@ -19,6 +19,9 @@ find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
 find_package(GTest REQUIRED)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
+find_package(Eigen3 REQUIRED)
+find_package(orocos_kdl REQUIRED)
+find_package(urdfdom REQUIRED)
 
 include(GNUInstallDirs)
 # Installed programs find palpate's libraries without LD_LIBRARY_PATH.

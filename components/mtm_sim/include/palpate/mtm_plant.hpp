@@ -1,0 +1,76 @@
+// MtmPlant: the simulated MTM — rigid-body dynamics of the 7-joint arm plus what a real one
+// adds — integrated with fixed-step RK4. Constant parameters, preallocated state; step()
+// does not allocate.
+//
+//   M(q) q̈ + C(q, q̇) q̇ + G(q) = τ_motor + J_vᵀ(q) F_H_M − τ_friction(q̇) − τ_unmodeled(q) − τ_stop(q, q̇)
+//
+//   τ_friction    viscous b q̇ + Coulomb f_c tanh(q̇ / ε)
+//   τ_unmodeled   effects a rigid-body gravity regressor cannot represent, as on the real arm:
+//                 a spring on wrist pitch k_s (q5 − q5_rest) and cable/counterweight residuals
+//                 k3 q³ per joint (reference.md §3)
+//   τ_stop        stiff damped stops at the joint limits
+//   F_H_M         external force at the handle H, expressed in the MTM base M (the hand)
+// The operator's hand mass m_h rides on the handle: M ← M + m_h J_vᵀ J_v (its J̇ term is
+// neglected: the hand is slow).
+#pragma once
+
+#include <palpate/robot_model.hpp>
+
+#include <Eigen/Cholesky>
+
+namespace palpate::sim {
+
+struct MtmPlantParams {
+  Eigen::VectorXd viscous;          ///< N·m·s/rad, per joint
+  Eigen::VectorXd coulomb;          ///< N·m, per joint
+  double coulomb_velocity = 0.02;   ///< rad/s, width of the tanh
+  bool unmodeled_effects = true;    ///< spring and cable residuals on/off
+  double wrist_spring = 0.03;       ///< N·m/rad on joint 5 (wrist pitch)
+  double wrist_spring_rest = 0.0;   ///< rad
+  Eigen::VectorXd cable_cubic;      ///< N·m/rad³ per joint
+  double stop_stiffness = 30.0;     ///< N·m/rad beyond a limit
+  double stop_damping = 0.5;        ///< N·m·s/rad beyond a limit
+  double hand_mass = 0.0;           ///< kg, added at the handle
+  double step_s = 0.0002;           ///< RK4 step
+  /// The defaults used by mtm_sim: small joint friction, the unmodeled effects on.
+  static MtmPlantParams defaults(int dof);
+  /// No friction, no damping, no unmodeled effects, no stops: a conservative plant.
+  static MtmPlantParams ideal(int dof);
+};
+
+class MtmPlant {
+ public:
+  MtmPlant(const robot::Model& model, const MtmPlantParams& params);
+  void reset(const Eigen::VectorXd& q, const Eigen::VectorXd& qd);
+  /// Advance `duration_s` (a whole number of RK4 steps, at least one) holding τ_motor and
+  /// F_H_M constant (zero-order hold). Does not allocate.
+  void advance(const Eigen::VectorXd& tau_motor, const Eigen::Vector3d& F_H_M, double duration_s);
+  const Eigen::VectorXd& q() const { return q_; }
+  const Eigen::VectorXd& qd() const { return qd_; }
+  /// Effort the motors applied over the last advance (what a real arm reports).
+  const Eigen::VectorXd& effort() const { return tau_applied_; }
+  double time_s() const { return t_; }
+  /// Kinetic + potential energy of the arm (J).
+  double energy();
+  /// τ_unmodeled at q (N·m): what a rigid-body model misses when holding the arm still.
+  Eigen::VectorXd unmodeled_torque(const Eigen::VectorXd& q) const;
+  const robot::Model& model() const { return model_; }
+  /// Handle pose X_MH for the current state (uses the plant's own Data).
+  const Eigen::Isometry3d& handle_pose();
+  /// Handle velocity v_MH_M (m/s).
+  Eigen::Vector3d handle_velocity();
+
+ private:
+  void acceleration(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, Eigen::VectorXd& qdd);
+  const robot::Model& model_;
+  MtmPlantParams p_;
+  robot::Data data_;
+  Eigen::VectorXd q_, qd_, tau_motor_, tau_applied_, rhs_;
+  Eigen::Vector3d F_H_M_ = Eigen::Vector3d::Zero();
+  Eigen::MatrixXd M_;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt_;
+  Eigen::VectorXd k1q_, k1v_, k2q_, k2v_, k3q_, k3v_, k4q_, k4v_, qt_, vt_;
+  double t_ = 0;
+};
+
+}  // namespace palpate::sim

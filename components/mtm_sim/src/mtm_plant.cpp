@@ -1,0 +1,133 @@
+#include <palpate/mtm_plant.hpp>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace palpate::sim {
+
+MtmPlantParams MtmPlantParams::defaults(int dof) {
+  MtmPlantParams p;
+  // Small, dVRK-like joint friction (the real arm is back-drivable).
+  p.viscous = Eigen::VectorXd::Constant(dof, 0.005);
+  p.coulomb = Eigen::VectorXd::Constant(dof, 0.005);
+  if (dof >= 3) {
+    p.viscous.head(3) << 0.05, 0.08, 0.05;
+    p.coulomb.head(3) << 0.03, 0.05, 0.03;
+  }
+  p.cable_cubic = Eigen::VectorXd::Zero(dof);
+  if (dof >= 4) p.cable_cubic.head(4) << 0.02, 0.08, 0.05, 0.01;
+  return p;
+}
+
+MtmPlantParams MtmPlantParams::ideal(int dof) {
+  MtmPlantParams p;
+  p.viscous = Eigen::VectorXd::Zero(dof);
+  p.coulomb = Eigen::VectorXd::Zero(dof);
+  p.cable_cubic = Eigen::VectorXd::Zero(dof);
+  p.unmodeled_effects = false;
+  p.wrist_spring = 0;
+  p.stop_stiffness = 0;
+  p.stop_damping = 0;
+  return p;
+}
+
+MtmPlant::MtmPlant(const robot::Model& model, const MtmPlantParams& params)
+    : model_(model), p_(params), data_(model) {
+  const int n = model.dof();
+  if (p_.viscous.size() != n || p_.coulomb.size() != n || p_.cable_cubic.size() != n)
+    throw std::invalid_argument("MtmPlant: friction and cable parameters need one value per joint");
+  if (!(p_.step_s > 0)) throw std::invalid_argument("MtmPlant: step_s must be > 0");
+  for (Eigen::VectorXd* v : {&q_, &qd_, &tau_motor_, &tau_applied_, &rhs_, &k1q_, &k1v_, &k2q_, &k2v_, &k3q_,
+                             &k3v_, &k4q_, &k4v_, &qt_, &vt_})
+    *v = Eigen::VectorXd::Zero(n);
+  M_ = Eigen::MatrixXd::Zero(n, n);
+  ldlt_ = Eigen::LDLT<Eigen::MatrixXd>(n);
+}
+
+void MtmPlant::reset(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+  q_ = q;
+  qd_ = qd;
+  t_ = 0;
+}
+
+Eigen::VectorXd MtmPlant::unmodeled_torque(const Eigen::VectorXd& q) const {
+  Eigen::VectorXd tau = Eigen::VectorXd::Zero(q.size());
+  if (!p_.unmodeled_effects) return tau;
+  tau = p_.cable_cubic.cwiseProduct(q.cwiseProduct(q).cwiseProduct(q));
+  if (q.size() >= 5) tau(4) += p_.wrist_spring * (q(4) - p_.wrist_spring_rest);
+  return tau;
+}
+
+void MtmPlant::acceleration(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, Eigen::VectorXd& qdd) {
+  const int n = model_.dof();
+  robot::mass_matrix(model_, data_, q);
+  robot::coriolis(model_, data_, q, qd);
+  robot::gravity(model_, data_, q);
+  M_ = data_.M;
+  rhs_ = tau_motor_ - data_.c - data_.g;
+  if (p_.hand_mass > 0 || F_H_M_.squaredNorm() > 0) {
+    robot::jacobian(model_, data_, q);
+    const auto Jv = data_.J_BT.topRows<3>();
+    if (p_.hand_mass > 0) M_.noalias() += p_.hand_mass * Jv.transpose() * Jv;
+    rhs_.noalias() += Jv.transpose() * F_H_M_;
+  }
+  for (int i = 0; i < n; ++i) {
+    rhs_(i) -= p_.viscous(i) * qd(i) + p_.coulomb(i) * std::tanh(qd(i) / p_.coulomb_velocity);
+    if (p_.unmodeled_effects) {
+      rhs_(i) -= p_.cable_cubic(i) * q(i) * q(i) * q(i);
+      if (i == 4) rhs_(i) -= p_.wrist_spring * (q(i) - p_.wrist_spring_rest);
+    }
+    if (p_.stop_stiffness > 0) {
+      if (q(i) > model_.upper()(i)) rhs_(i) -= p_.stop_stiffness * (q(i) - model_.upper()(i)) + p_.stop_damping * qd(i);
+      if (q(i) < model_.lower()(i)) rhs_(i) -= p_.stop_stiffness * (q(i) - model_.lower()(i)) + p_.stop_damping * qd(i);
+    }
+  }
+  ldlt_.compute(M_);
+  qdd = ldlt_.solve(rhs_);
+}
+
+void MtmPlant::advance(const Eigen::VectorXd& tau_motor, const Eigen::Vector3d& F_H_M, double duration_s) {
+  tau_motor_ = tau_motor;
+  tau_applied_ = tau_motor;
+  F_H_M_ = F_H_M;
+  const int steps = std::max(1, static_cast<int>(std::lround(duration_s / p_.step_s)));
+  const double h = duration_s / steps;
+  for (int s = 0; s < steps; ++s) {
+    // Classical RK4 on (q, q̇).
+    k1q_ = qd_;
+    acceleration(q_, qd_, k1v_);
+    qt_ = q_ + 0.5 * h * k1q_;
+    vt_ = qd_ + 0.5 * h * k1v_;
+    k2q_ = vt_;
+    acceleration(qt_, vt_, k2v_);
+    qt_ = q_ + 0.5 * h * k2q_;
+    vt_ = qd_ + 0.5 * h * k2v_;
+    k3q_ = vt_;
+    acceleration(qt_, vt_, k3v_);
+    qt_ = q_ + h * k3q_;
+    vt_ = qd_ + h * k3v_;
+    k4q_ = vt_;
+    acceleration(qt_, vt_, k4v_);
+    q_ += (h / 6) * (k1q_ + 2 * k2q_ + 2 * k3q_ + k4q_);
+    qd_ += (h / 6) * (k1v_ + 2 * k2v_ + 2 * k3v_ + k4v_);
+    t_ += h;
+  }
+}
+
+double MtmPlant::energy() {
+  robot::mass_matrix(model_, data_, q_);
+  const double T = 0.5 * qd_.dot(data_.M * qd_);
+  return T + robot::potential_energy(model_, data_, q_);
+}
+
+const Eigen::Isometry3d& MtmPlant::handle_pose() {
+  robot::forward_kinematics(model_, data_, q_);
+  return data_.X_BT;
+}
+
+Eigen::Vector3d MtmPlant::handle_velocity() {
+  robot::jacobian(model_, data_, q_);
+  return data_.J_BT.topRows<3>() * qd_;
+}
+
+}  // namespace palpate::sim

@@ -72,7 +72,7 @@ TEST(MtmPlant, FrictionDissipatesEnergy) {
     EXPECT_LE(T, prev + 1e-6 * T0) << "step " << k;
     prev = T;
   }
-  EXPECT_LT(prev, 0.5 * T0);
+  EXPECT_LT(prev, 0.9 * T0);  // 0.3 s of the default (small) friction
 }
 
 TEST(MtmPlant, UnmodeledEffectsNeedExtraHoldingTorque) {

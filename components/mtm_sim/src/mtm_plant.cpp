@@ -8,8 +8,8 @@ namespace palpate::sim {
 MtmPlantParams MtmPlantParams::defaults(int dof) {
   MtmPlantParams p;
   // Small, dVRK-like joint friction (the real arm is back-drivable).
-  p.viscous = Eigen::VectorXd::Constant(dof, 0.005);
-  p.coulomb = Eigen::VectorXd::Constant(dof, 0.005);
+  p.viscous = Eigen::VectorXd::Constant(dof, 0.002);
+  p.coulomb = Eigen::VectorXd::Constant(dof, 0.001);
   if (dof >= 3) {
     p.viscous.head(3) << 0.05, 0.08, 0.05;
     p.coulomb.head(3) << 0.03, 0.05, 0.03;
@@ -128,6 +128,19 @@ const Eigen::Isometry3d& MtmPlant::handle_pose() {
 Eigen::Vector3d MtmPlant::handle_velocity() {
   robot::jacobian(model_, data_, q_);
   return data_.J_BT.topRows<3>() * qd_;
+}
+
+}  // namespace palpate::sim
+
+namespace palpate::sim {
+
+JointServo JointServo::dvrk_mtm() {
+  JointServo s;
+  s.kp = Eigen::VectorXd(7);
+  s.kd = Eigen::VectorXd(7);
+  s.kp << 100, 80, 80, 3, 1, 0.4, 0.15;
+  s.kd << 10, 5, 5, 0.35, 0.028, 0.015, 0.005;
+  return s;
 }
 
 }  // namespace palpate::sim

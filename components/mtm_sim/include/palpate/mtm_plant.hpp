@@ -74,3 +74,17 @@ class MtmPlant {
 };
 
 }  // namespace palpate::sim
+
+namespace palpate::sim {
+
+/// The joint PD the dVRK runs for servo_jp (its MTM gains, reference.md §3):
+/// τ = K_p (q_d − q) − K_d q̇. Holding still, its output is exactly the holding torque.
+struct JointServo {
+  Eigen::VectorXd kp, kd;
+  static JointServo dvrk_mtm();
+  Eigen::VectorXd torque(const Eigen::VectorXd& q_d, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) const {
+    return kp.cwiseProduct(q_d - q) - kd.cwiseProduct(qd);
+  }
+};
+
+}  // namespace palpate::sim

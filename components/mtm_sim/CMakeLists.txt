@@ -1,7 +1,7 @@
 # palpate_mtm_sim_core: the simulated MTM plant and the operator's hand. No DDS.
 add_library(palpate_mtm_sim_core SHARED src/mtm_plant.cpp)
 target_include_directories(palpate_mtm_sim_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(palpate_mtm_sim_core PUBLIC palpate_robot_model)
+target_link_libraries(palpate_mtm_sim_core PUBLIC palpate_robot_model PRIVATE yaml-cpp)
 install(TARGETS palpate_mtm_sim_core LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
 add_executable(test_mtm_sim test/test_mtm_plant.cpp)

@@ -144,3 +144,87 @@ JointServo JointServo::dvrk_mtm() {
 }
 
 }  // namespace palpate::sim
+
+#include <yaml-cpp/yaml.h>
+
+namespace palpate::sim {
+
+void OperatorHand::desired(double t, Eigen::Vector3d& p, Eigen::Vector3d& v) const {
+  v.setZero();
+  if (path.empty()) {
+    p.setZero();
+    return;
+  }
+  if (t <= path.front().t_s) {
+    p = path.front().p_M;
+    return;
+  }
+  for (size_t i = 1; i < path.size(); ++i) {
+    const Waypoint& a = path[i - 1];
+    const Waypoint& b = path[i];
+    if (t < b.t_s) {
+      const double T = b.t_s - a.t_s;
+      const double s = (t - a.t_s) / T;
+      const double h = s * s * (3 - 2 * s);     // smoothstep
+      const double dh = 6 * s * (1 - s) / T;    // its time derivative
+      p = a.p_M + h * (b.p_M - a.p_M);
+      v = dh * (b.p_M - a.p_M);
+      return;
+    }
+  }
+  p = path.back().p_M;
+}
+
+Eigen::Vector3d OperatorHand::force(double t, const Eigen::Vector3d& p_H, const Eigen::Vector3d& v_H) const {
+  Eigen::Vector3d p, v;
+  desired(t, p, v);
+  return stiffness * (p - p_H) + damping * (v - v_H);
+}
+
+OperatorHand OperatorHand::from_yaml_file(const std::string& file) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(file);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(file + ": cannot read the scenario: " + e.what());
+  }
+  OperatorHand h;
+  auto number = [&](const char* key, double& out, double lo, double hi) {
+    if (!root[key]) return;
+    try {
+      out = root[key].as<double>();
+    } catch (const YAML::Exception&) {
+      throw std::runtime_error(file + ": '" + key + "' must be a number");
+    }
+    if (!std::isfinite(out) || out < lo || out > hi)
+      throw std::runtime_error(file + ": '" + key + "' must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  };
+  for (const auto& kv : root) {
+    const std::string k = kv.first.as<std::string>();
+    if (k != "stiffness" && k != "damping" && k != "mass" && k != "wrist_stiffness" && k != "wrist_damping" && k != "path")
+      throw std::runtime_error(file + ": unknown key '" + k + "'");
+  }
+  number("stiffness", h.stiffness, 0, 5000);
+  number("damping", h.damping, 0, 500);
+  number("mass", h.mass, 0, 5);
+  number("wrist_stiffness", h.wrist_stiffness, 0, 50);
+  number("wrist_damping", h.wrist_damping, 0, 5);
+  const YAML::Node path = root["path"];
+  if (!path || !path.IsSequence() || path.size() == 0) throw std::runtime_error(file + ": 'path' must be a non-empty list");
+  double last = -INFINITY;
+  for (size_t i = 0; i < path.size(); ++i) {
+    const std::string where = file + ": path[" + std::to_string(i) + "]";
+    if (!path[i]["t"] || !path[i]["p"] || !path[i]["p"].IsSequence() || path[i]["p"].size() != 3)
+      throw std::runtime_error(where + " needs t (s) and p: [x, y, z] (m)");
+    Waypoint w;
+    w.t_s = path[i]["t"].as<double>();
+    for (int k = 0; k < 3; ++k) w.p_M(k) = path[i]["p"][k].as<double>();
+    if (!std::isfinite(w.t_s) || !w.p_M.allFinite()) throw std::runtime_error(where + " is not finite");
+    if (w.t_s <= last) throw std::runtime_error(where + ": times must increase");
+    last = w.t_s;
+    h.path.push_back(w);
+  }
+  return h;
+}
+
+}  // namespace palpate::sim

@@ -18,6 +18,9 @@
 
 #include <Eigen/Cholesky>
 
+#include <string>
+#include <vector>
+
 namespace palpate::sim {
 
 struct MtmPlantParams {
@@ -85,6 +88,38 @@ struct JointServo {
   Eigen::VectorXd torque(const Eigen::VectorXd& q_d, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) const {
     return kp.cwiseProduct(q_d - q) - kd.cwiseProduct(qd);
   }
+};
+
+}  // namespace palpate::sim
+
+namespace palpate::sim {
+
+/// A waypoint of the operator's scripted path: reach p_M (handle position, MTM base frame)
+/// at t_s, moving smoothly (smoothstep) from the previous waypoint.
+struct Waypoint {
+  double t_s = 0;
+  Eigen::Vector3d p_M = Eigen::Vector3d::Zero();
+};
+
+/// The simulated surgeon's hand: a spring–damper pulling the handle along a scripted path,
+///   F_H_M = K_h (p_des(t) − p_H) + B_h (v_des(t) − v_H)
+/// plus the grip that holds the gimbal (wrist joints 4–7) at its start angles,
+///   τ_grip = −K_w (q_w − q_w0) − B_w q̇_w.
+/// Its mass rides on the handle (MtmPlantParams::hand_mass).
+struct OperatorHand {
+  double stiffness = 200;      ///< K_h, N/m
+  double damping = 5;          ///< B_h, N·s/m
+  double mass = 0.3;           ///< kg
+  double wrist_stiffness = 0.5;  ///< K_w, N·m/rad
+  double wrist_damping = 0.02;   ///< B_w, N·m·s/rad
+  std::vector<Waypoint> path;
+
+  /// Desired position and velocity at t (holds the last waypoint afterwards).
+  void desired(double t_s, Eigen::Vector3d& p_M, Eigen::Vector3d& v_M) const;
+  Eigen::Vector3d force(double t_s, const Eigen::Vector3d& p_H_M, const Eigen::Vector3d& v_H_M) const;
+  /// Reads {stiffness, damping, mass, wrist_stiffness, wrist_damping, path: [{t, p: [x,y,z]}]};
+  /// throws std::runtime_error naming the file and key on bad input.
+  static OperatorHand from_yaml_file(const std::string& path);
 };
 
 }  // namespace palpate::sim

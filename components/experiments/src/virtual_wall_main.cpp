@@ -1,1 +1,112 @@
-int main(){}
+// palpate_virtual_wall: the paper's Table 1 / Figure 13, lock-step.
+//
+//   palpate_virtual_wall [--out DIR] [--rate-hz R] [--gravity FILE]
+//
+// 1. Identifies the gravity parameters Π_E on the simulated MTM (the calibration procedure,
+//    36 + 12 configurations; the plant has the unmodeled wrist spring and cable residuals),
+//    unless --gravity gives a file; writes DIR/mtm_gravity_identified.yaml.
+// 2. Runs the wall with K = 400 N/m and B ∈ {0, 5, 10} N·s/m and prints Table 1 beside the
+//    paper's, 3. writes DIR/virtual_wall.csv and, with tools/plot_virtual_wall.py,
+//    DIR/virtual_wall.png (Figure 13).
+#include <palpate/gravity_id.hpp>
+#include <palpate/virtual_wall.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+using namespace palpate;
+
+int main(int argc, char** argv) {
+  std::string out = std::string(PALPATE_SOURCE_DIR) + "/docs/experiments";
+  std::string gravity_file;
+  double rate_hz = 500;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    if (i + 1 >= argc) {
+      std::cerr << "usage: palpate_virtual_wall [--out DIR] [--rate-hz R] [--gravity FILE]\n";
+      return 2;
+    }
+    if (k == "--out") out = argv[++i];
+    else if (k == "--gravity") gravity_file = argv[++i];
+    else if (k == "--rate-hz") rate_hz = std::atof(argv[++i]);
+    else {
+      std::cerr << "unknown option " << k << "\n";
+      return 2;
+    }
+  }
+  if (!(rate_hz >= 50 && rate_hz <= 20000)) {
+    std::cerr << "--rate-hz must be in [50, 20000]\n";
+    return 2;
+  }
+  try {
+    const robot::Model model = robot::Model::from_urdf_file(std::string(PALPATE_SOURCE_DIR) + "/config/mtm.urdf",
+                                                            "MTMR_base", "MTMR_tool");
+    auto setup = experiments::WallSetup::paper_defaults(model);
+    setup.rate_hz = rate_hz;
+    if (!gravity_file.empty()) {
+      setup.pi_E = gravity_id::read_parameters(gravity_file, model);
+    } else {
+      // The calibration procedure against the simulated MTM in lock step.
+      sim::MtmPlant plant(model, sim::MtmPlantParams::defaults(model.dof()));
+      const sim::JointServo servo = sim::JointServo::dvrk_mtm();
+      Eigen::VectorXd target = Eigen::VectorXd::Zero(model.dof());
+      plant.reset(target, Eigen::VectorXd::Zero(model.dof()));
+      gravity_id::ArmInterface arm;
+      arm.servo_jp = [&](const Eigen::VectorXd& q) { target = q; };
+      arm.measured_js = [&](Eigen::VectorXd& q, Eigen::VectorXd& qd, Eigen::VectorXd& e) {
+        q = plant.q();
+        qd = plant.qd();
+        e = plant.effort();
+        return true;
+      };
+      arm.wait = [&](double s) { plant.advance(servo.torque(target, plant.q(), plant.qd()), Eigen::Vector3d::Zero(), s); };
+      gravity_id::CalibrationOptions opts;
+      size_t skipped = 0;
+      const auto fit_set = gravity_id::calibrate(arm, gravity_id::calibration_configurations(model, 36, 21, 0.15), opts, &skipped);
+      const auto held = gravity_id::calibrate(arm, gravity_id::calibration_configurations(model, 12, 22, 0.15), opts, nullptr);
+      const gravity_id::Fit fit = gravity_id::identify(model, fit_set, held);
+      setup.pi_E = fit.pi;
+      gravity_id::write_yaml(out + "/mtm_gravity_identified.yaml", model, fit,
+                             "palpate_virtual_wall: lock-step calibration on the simulated MTM");
+      std::printf("gravity identification: %zu configurations (%zu did not settle), %zu held out, %zu base parameters,"
+                  " condition number %.3g\n", fit.fit_samples, skipped, fit.held_out_samples, fit.base_columns.size(),
+                  fit.condition_number);
+      std::printf("  held-out prediction error per joint, rms / max [N·m]:");
+      for (int i = 0; i < model.dof(); ++i) std::printf(" %.4f/%.4f", fit.prediction_rms(i), fit.prediction_max(i));
+      std::printf("\n\n");
+    }
+    const double paper[3][3] = {{0.4, 10.2, 100}, {0.5, 1.27, 15}, {0.5, 1.25, 20}};
+    std::printf("virtual wall at y = %.3f m, K = 400 N/m, %g Hz, hand K_h = %g N/m, B_h = %g N·s/m, m_h = %g kg\n",
+                setup.wall_y, setup.rate_hz, setup.hand.stiffness, setup.hand.damping, setup.hand.mass);
+    std::printf("| gains | response time (s) | offshoot (%%) | steady-state error (cm) | max penetration (cm) |"
+                " paper: response (s) | paper: offshoot (%%) | paper: steady-state error |\n");
+    std::printf("|---|---|---|---|---|---|---|---|\n");
+    std::ofstream csv(out + "/virtual_wall.csv");
+    if (!csv) throw std::runtime_error(out + "/virtual_wall.csv: cannot write");
+    std::vector<experiments::WallTrace> traces;
+    const double Bs[3] = {0, 5, 10};
+    for (int r = 0; r < 3; ++r) {
+      traces.push_back(experiments::run_wall_lockstep(model, setup, 400, Bs[r]));
+      const auto m = experiments::wall_metrics(traces.back(), setup);
+      std::printf("| Kp = 400, Kd = %g | %.2f | %.2f | %.2f | %.2f | %.1f | %.2f | %g |\n", Bs[r], m.response_time_s,
+                  m.offshoot_pct, 100 * m.steady_state_error_m, 100 * m.max_penetration_m, paper[r][0], paper[r][1],
+                  paper[r][2]);
+    }
+    csv << "t_s,y_Kd0_m,y_Kd5_m,y_Kd10_m,wall_y_m\n";
+    for (size_t i = 0; i < traces[0].t_s.size(); ++i)
+      csv << traces[0].t_s[i] << "," << traces[0].y_m[i] << "," << traces[1].y_m[i] << "," << traces[2].y_m[i] << ","
+          << setup.wall_y << "\n";
+    csv.close();
+    const std::string plot = "/usr/bin/python3 " + std::string(PALPATE_SOURCE_DIR) + "/tools/plot_virtual_wall.py " +
+                             out + "/virtual_wall.csv " + out + "/virtual_wall.png";
+    if (std::system(plot.c_str()) != 0) std::fprintf(stderr, "plotting failed (is python3-matplotlib installed?)\n");
+    else std::printf("\nwrote %s/virtual_wall.csv and %s/virtual_wall.png\n", out.c_str(), out.c_str());
+  } catch (const std::exception& e) {
+    std::cerr << "palpate_virtual_wall: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -7,6 +7,8 @@ function(palpate_add_component name)
   set(target palpate_component_${name})
   add_library(${target} SHARED ${ARG_SOURCES})
   target_link_libraries(${target} PUBLIC palpate_framework palpate_msgs ${ARG_LIBS})
+  # Components find config/ and friends in the source tree by default (parameters override).
+  target_compile_definitions(${target} PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   install(TARGETS ${target} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
   set_property(GLOBAL APPEND PROPERTY PALPATE_COMPONENT_LIBS ${target})
 endfunction()

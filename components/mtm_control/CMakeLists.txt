@@ -9,3 +9,5 @@ target_compile_definitions(test_mtm_control PRIVATE PALPATE_SOURCE_DIR="${PROJEC
 target_link_libraries(test_mtm_control PRIVATE palpate_mtm_control_core GTest::gtest_main
                       -Wl,--whole-archive palpate_alloc_counter -Wl,--no-whole-archive)
 add_test(NAME mtm_control.unit COMMAND test_mtm_control)
+
+palpate_add_component(mtm_control SOURCES mtm_control_component.cpp LIBS palpate_mtm_control_core palpate_gravity_id)

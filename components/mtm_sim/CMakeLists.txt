@@ -9,3 +9,5 @@ target_compile_definitions(test_mtm_sim PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SO
 target_link_libraries(test_mtm_sim PRIVATE palpate_mtm_sim_core GTest::gtest_main
                       -Wl,--whole-archive palpate_alloc_counter -Wl,--no-whole-archive)
 add_test(NAME mtm_sim.unit COMMAND test_mtm_sim)
+
+palpate_add_component(mtm_sim SOURCES mtm_sim_component.cpp LIBS palpate_mtm_sim_core)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <stdexcept>
 
 namespace palpate::experiments {
@@ -20,6 +21,28 @@ WallSetup WallSetup::paper_defaults(const robot::Model& model) {
   return s;
 }
 
+sim::OperatorHand wall_hand(const robot::Model& model, const WallSetup& s) {
+  robot::Data data(model);
+  robot::forward_kinematics(model, data, s.q_start);
+  const Eigen::Vector3d p_start = data.X_BT.translation();
+  Eigen::Vector3d p_target = p_start;
+  p_target.y() = s.wall_y - s.push_beyond;
+  sim::OperatorHand hand = s.hand;
+  hand.path = {{0.0, p_start}, {s.approach_start_s, p_start}, {s.approach_end_s, p_target}};
+  return hand;
+}
+
+void write_scenario(const std::string& path, const sim::OperatorHand& h) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot write the scenario");
+  out.precision(17);
+  out << "# Operator scenario (sim::OperatorHand): written by palpate_virtual_wall\n"
+      << "stiffness: " << h.stiffness << "\ndamping: " << h.damping << "\nmass: " << h.mass
+      << "\nwrist_stiffness: " << h.wrist_stiffness << "\nwrist_damping: " << h.wrist_damping << "\npath:\n";
+  for (const auto& w : h.path)
+    out << "  - {t: " << w.t_s << ", p: [" << w.p_M.x() << ", " << w.p_M.y() << ", " << w.p_M.z() << "]}\n";
+}
+
 WallTrace run_wall_lockstep(const robot::Model& model, const WallSetup& s, double K, double B) {
   const int n = model.dof();
   sim::MtmPlantParams plant_params = s.plant;
@@ -31,11 +54,7 @@ WallTrace run_wall_lockstep(const robot::Model& model, const WallSetup& s, doubl
   cp.B = Eigen::Vector3d::Constant(B);
   control::StiffnessController controller(model, s.pi_E, cp);
 
-  const Eigen::Vector3d p_start = plant.handle_pose().translation();
-  sim::OperatorHand hand = s.hand;
-  Eigen::Vector3d p_target = p_start;
-  p_target.y() = s.wall_y - s.push_beyond;
-  hand.path = {{0.0, p_start}, {s.approach_start_s, p_start}, {s.approach_end_s, p_target}};
+  const sim::OperatorHand hand = wall_hand(model, s);
   const control::PlaneFixture wall{Eigen::Vector3d(0, s.wall_y, 0), Eigen::Vector3d::UnitY()};
 
   const double T = 1.0 / s.rate_hz;
@@ -57,9 +76,7 @@ WallTrace run_wall_lockstep(const robot::Model& model, const WallSetup& s, doubl
     for (int j = 0; j < substeps; ++j) {
       const Eigen::Vector3d p = plant.handle_pose().translation();
       const Eigen::Vector3d v = plant.handle_velocity();
-      grip.setZero();
-      for (int i = 3; i < n; ++i)
-        grip(i) = -s.hand.wrist_stiffness * (plant.q()(i) - s.q_start(i)) - s.hand.wrist_damping * plant.qd()(i);
+      hand.grip(plant.q(), plant.qd(), s.q_start, grip);
       plant.advance(tau + grip, hand.force(t, p, v), h);
       t += h;
     }

@@ -1,6 +1,10 @@
 // palpate_virtual_wall: the paper's Table 1 / Figure 13, lock-step.
 //
-//   palpate_virtual_wall [--out DIR] [--rate-hz R] [--gravity FILE]
+//   palpate_virtual_wall [--out DIR] [--rate-hz R] [--gravity FILE] [--realtime] [--domain D]
+//
+// --realtime also runs the same experiment as a component graph over loopback DDS —
+// mtm_sim (Fast DDS, with the operator) and mtm_control (Cyclone DDS, the wall) in two
+// processes, via bringup/launch — and prints its table beside the lock-step one.
 //
 // 1. Identifies the gravity parameters Π_E on the simulated MTM (the calibration procedure,
 //    36 + 12 configurations; the plant has the unmodeled wrist spring and cable residuals),
@@ -11,6 +15,8 @@
 #include <palpate/gravity_id.hpp>
 #include <palpate/virtual_wall.hpp>
 
+#include <unistd.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -19,12 +25,93 @@
 
 using namespace palpate;
 
+namespace {
+
+std::string self_dir() {
+  char buf[4096];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  buf[n > 0 ? n : 0] = 0;
+  std::string p = buf;
+  return p.substr(0, p.rfind('/'));
+}
+
+std::string find_container() {
+  const std::string d = self_dir();
+  for (const std::string& c : {d + "/palpate_container", d + "/../container/palpate_container"})
+    if (access(c.c_str(), X_OK) == 0) return c;
+  throw std::runtime_error("palpate_container not found next to " + d);
+}
+
+std::string list(const Eigen::VectorXd& v) {
+  std::string s = "[";
+  for (int i = 0; i < v.size(); ++i) s += (i ? ", " : "") + std::to_string(v(i));
+  return s + "]";
+}
+
+/// The wall as a component graph over loopback DDS; the handle trace comes from mtm_sim.
+void run_realtime(const robot::Model& model, const experiments::WallSetup& setup, const std::string& gravity_file,
+                  const std::string& out, int domain) {
+  const std::string scenario = out + "/virtual_wall_scenario.yaml";
+  experiments::write_scenario(scenario, experiments::wall_hand(model, setup));
+  const std::string container = find_container();
+  std::printf("\nreal-time graph over loopback DDS (mtm_sim on Fast DDS, mtm_control on Cyclone DDS, %g Hz):\n",
+              setup.rate_hz);
+  std::printf("| gains | response time (s) | offshoot (%%) | steady-state error (cm) | max penetration (cm) |\n");
+  std::printf("|---|---|---|---|---|\n");
+  for (double B : {0.0, 5.0, 10.0}) {
+    char tmpl[] = "/tmp/palpate_wall_XXXXXX";
+    const std::string dir = mkdtemp(tmpl);
+    const std::string trace = dir + "/trace.csv", graph = dir + "/graph.yaml";
+    {
+      std::ofstream g(graph);
+      g << "domain: " << domain << "\nprocesses:\n"
+        << "  - name: mtm\n    backend: fastdds\n    components:\n"
+        << "      - type: palpate::MtmSim\n        name: mtm_sim\n        parameters:\n"
+        << "          rate_hz: " << setup.rate_hz << "\n          scenario: " << scenario << "\n"
+        << "          trace_file: " << trace << "\n          start_on_command: true\n"
+        << "          q_start: " << list(setup.q_start) << "\n          step_s: " << setup.plant_step_s << "\n"
+        << "  - name: control\n    backend: cyclonedds\n    components:\n"
+        << "      - type: palpate::MtmControl\n        name: mtm_control\n        parameters:\n"
+        << "          fixture: plane\n          plane_point: [0, " << setup.wall_y << ", 0]\n"
+        << "          K: [400, 400, 400]\n          B: [" << B << ", " << B << ", " << B << "]\n"
+        << "          max_force: " << setup.controller.max_force << "\n          max_force_rate: "
+        << setup.controller.max_force_rate << "\n          gravity_file: " << gravity_file << "\n";
+    }
+    const std::string cmd = std::string(PALPATE_SOURCE_DIR) + "/bringup/launch " + graph + " --container " + container +
+                            " --duration " + std::to_string(setup.duration_s + 2.0) + " > " + dir + "/launch.log 2>&1";
+    if (std::system(cmd.c_str()) != 0) throw std::runtime_error("the real-time graph failed, see " + dir + "/launch.log");
+    experiments::WallTrace tr;
+    std::ifstream in(trace);
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      double t, x, y, z;
+      if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf", &t, &x, &y, &z) != 4) continue;
+      if (t > setup.duration_s) break;
+      tr.t_s.push_back(t);
+      tr.y_m.push_back(y);
+    }
+    if (tr.t_s.size() < 10) throw std::runtime_error("no trace from the real-time graph, see " + dir + "/launch.log");
+    const auto m = experiments::wall_metrics(tr, setup);
+    std::printf("| Kp = 400, Kd = %g | %.2f | %.2f | %.2f | %.2f |\n", B, m.response_time_s, m.offshoot_pct,
+                100 * m.steady_state_error_m, 100 * m.max_penetration_m);
+  }
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   std::string out = std::string(PALPATE_SOURCE_DIR) + "/docs/experiments";
   std::string gravity_file;
   double rate_hz = 500;
+  bool realtime = false;
+  int domain = 33;
   for (int i = 1; i < argc; ++i) {
     const std::string k = argv[i];
+    if (k == "--realtime") {
+      realtime = true;
+      continue;
+    }
     if (i + 1 >= argc) {
       std::cerr << "usage: palpate_virtual_wall [--out DIR] [--rate-hz R] [--gravity FILE]\n";
       return 2;
@@ -32,6 +119,7 @@ int main(int argc, char** argv) {
     if (k == "--out") out = argv[++i];
     else if (k == "--gravity") gravity_file = argv[++i];
     else if (k == "--rate-hz") rate_hz = std::atof(argv[++i]);
+    else if (k == "--domain") domain = std::atoi(argv[++i]);
     else {
       std::cerr << "unknown option " << k << "\n";
       return 2;
@@ -49,6 +137,7 @@ int main(int argc, char** argv) {
     if (!gravity_file.empty()) {
       setup.pi_E = gravity_id::read_parameters(gravity_file, model);
     } else {
+      gravity_file = out + "/mtm_gravity_identified.yaml";
       // The calibration procedure against the simulated MTM in lock step.
       sim::MtmPlant plant(model, sim::MtmPlantParams::defaults(model.dof()));
       const sim::JointServo servo = sim::JointServo::dvrk_mtm();
@@ -104,6 +193,7 @@ int main(int argc, char** argv) {
                              out + "/virtual_wall.csv " + out + "/virtual_wall.png";
     if (std::system(plot.c_str()) != 0) std::fprintf(stderr, "plotting failed (is python3-matplotlib installed?)\n");
     else std::printf("\nwrote %s/virtual_wall.csv and %s/virtual_wall.png\n", out.c_str(), out.c_str());
+    if (realtime) run_realtime(model, setup, gravity_file, out, domain);
   } catch (const std::exception& e) {
     std::cerr << "palpate_virtual_wall: error: " << e.what() << "\n";
     return 1;

@@ -181,6 +181,12 @@ Eigen::Vector3d OperatorHand::force(double t, const Eigen::Vector3d& p_H, const 
   return stiffness * (p - p_H) + damping * (v - v_H);
 }
 
+void OperatorHand::grip(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& q_hold,
+                        Eigen::VectorXd& tau) const {
+  tau.setZero();
+  for (int i = 3; i < q.size(); ++i) tau(i) = -wrist_stiffness * (q(i) - q_hold(i)) - wrist_damping * qd(i);
+}
+
 OperatorHand OperatorHand::from_yaml_file(const std::string& file) {
   YAML::Node root;
   try {

@@ -11,6 +11,7 @@
 #include <palpate/mtm_plant.hpp>
 #include <palpate/stiffness_controller.hpp>
 
+#include <string>
 #include <vector>
 
 namespace palpate::experiments {
@@ -44,6 +45,11 @@ struct WallMetrics {
   double max_penetration_m = NAN;
   double late_oscillation_m = NAN;   ///< peak-to-peak of y over the last 0.5 s
 };
+
+/// The operator of the experiment: from the handle at q_start to push_beyond past the wall.
+sim::OperatorHand wall_hand(const robot::Model& model, const WallSetup& setup);
+/// Writes it as a scenario file for the real-time graph (mtm_sim's `scenario` parameter).
+void write_scenario(const std::string& path, const sim::OperatorHand& hand);
 
 WallTrace run_wall_lockstep(const robot::Model& model, const WallSetup& setup, double K, double B);
 /// `band_m`: the settling band around y_ss used for the response time.

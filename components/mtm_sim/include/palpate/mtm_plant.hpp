@@ -117,6 +117,9 @@ struct OperatorHand {
   /// Desired position and velocity at t (holds the last waypoint afterwards).
   void desired(double t_s, Eigen::Vector3d& p_M, Eigen::Vector3d& v_M) const;
   Eigen::Vector3d force(double t_s, const Eigen::Vector3d& p_H_M, const Eigen::Vector3d& v_H_M) const;
+  /// τ_grip into `tau` (joints 4.. only; the rest zero). Does not allocate.
+  void grip(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Eigen::VectorXd& q_hold,
+            Eigen::VectorXd& tau) const;
   /// Reads {stiffness, damping, mass, wrist_stiffness, wrist_damping, path: [{t, p: [x,y,z]}]};
   /// throws std::runtime_error naming the file and key on bad input.
   static OperatorHand from_yaml_file(const std::string& path);

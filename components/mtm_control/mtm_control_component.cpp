@@ -1,0 +1,198 @@
+// palpate::MtmControl — stiffness control with gravity compensation for the MTM, one command
+// per arm state sample (the loop is clocked by the arm).
+//
+//   input   measured_js  /MTMR/measured_js       sensor_msgs/JointState       (profile "loop"), callback
+//   input   contact      /palpate/contact        palpate_msgs/ContactState    (profile "loop"), latest value
+//   output  servo_jf     /MTMR/servo_jf          sensor_msgs/JointState efforts (profile "command_reliable")
+//   output  servo_cf     /MTMR/body/servo_cf     geometry_msgs/WrenchStamped (mode servo_cf: a real dVRK
+//                                                that compensates gravity itself)
+//   output  use_gravity_compensation /MTMR/use_gravity_compensation std_msgs/Bool (mode servo_cf, once)
+//   rate    event-driven: one output per measured_js, on the receive thread; allocation-free
+//   params  urdf, gravity_file, arm, mode (servo_jf | servo_cf), K [N/m] ×3, B [N·s/m] ×3,
+//           first_three_joints, max_force [N], max_force_rate [N/s], max_torque [N·m] ×n,
+//           input_deadline_s [s], fade_s [s], fixture (none | plane), plane_point [m] ×3,
+//           plane_normal ×3, R_MS (row-major 3×3: PSM base in MTM base)
+//
+// The output carries the stamp of the arm sample it was computed from.
+#include <palpate/component.hpp>
+#include <palpate/gravity_id.hpp>
+#include <palpate/latency_window.hpp>
+#include <palpate/msgs.hpp>
+#include <palpate/stiffness_controller.hpp>
+
+#include <memory>
+
+namespace palpate {
+
+class MtmControl : public Component {
+ public:
+  explicit MtmControl(const ComponentContext& c) : Component(c) {}
+
+ protected:
+  using JointState = sensor_msgs::msg::dds_::JointState_;
+  using ContactState = palpate_msgs::msg::dds_::ContactState_;
+  using WrenchStamped = geometry_msgs::msg::dds_::WrenchStamped_;
+
+  void on_configure() override {
+    const std::string src = PALPATE_SOURCE_DIR;
+    const std::string urdf = params().declare_string("urdf", src + "/config/mtm.urdf", "URDF of the arm");
+    const std::string gravity_file = params().declare_string("gravity_file", src + "/config/mtm_gravity.yaml",
+                                                             "identified gravity parameters (palpate_virtual_wall writes one)");
+    const std::string arm = params().declare_string("arm", "MTMR", "CRTK namespace of the arm");
+    mode_ = params().declare_string("mode", "servo_jf", "servo_jf: joint efforts incl. gravity; servo_cf: wrench only",
+                                    {"servo_jf", "servo_cf"});
+    control::ControllerParams cp;
+    const auto K = params().declare_list("K", {400, 400, 400}, "N/m", 0, 5000, "diagonal stiffness");
+    const auto B = params().declare_list("B", {0, 0, 0}, "N·s/m", 0, 100, "diagonal damping");
+    cp.K = Eigen::Vector3d(K[0], K[1], K[2]);
+    cp.B = Eigen::Vector3d(B[0], B[1], B[2]);
+    cp.first_three_joints = params().declare_bool("first_three_joints", true, "haptic force through joints 1-3 only (the paper)");
+    cp.max_force = params().declare("max_force", 6, "N", 0.1, 20, "haptic force saturation");
+    cp.max_force_rate = params().declare("max_force_rate", 400, "N/s", 1, 100000, "haptic force rate limit");
+    cp.input_deadline_s = params().declare("input_deadline_s", 0.02, "s", 0.001, 1, "contact older than this fades out");
+    cp.fade_s = params().declare("fade_s", 0.1, "s", 0.001, 5, "fade time of stale or bad input");
+    const std::string fixture = params().declare_string("fixture", "none", "virtual fixture in M instead of contacts",
+                                                        {"none", "plane"});
+    const auto p0 = params().declare_list("plane_point", {0, -0.385, 0}, "m", -2, 2, "a point of the plane, in M");
+    const auto nrm = params().declare_list("plane_normal", {0, 1, 0}, "", -1, 1, "normal to the free side, in M");
+    const auto R = params().declare_list("R_MS", {1, 0, 0, 0, 1, 0, 0, 0, 1}, "", -1, 1, "rotation of S in M, row-major");
+
+    model_ = std::make_unique<robot::Model>(robot::Model::from_urdf_file(urdf, arm + "_base", arm + "_tool"));
+    const int n = model_->dof();
+    std::vector<double> torque_limits(model_->effort_limit().data(), model_->effort_limit().data() + n);
+    for (double& t : torque_limits) t *= 0.9;
+    const auto tmax = params().declare_list("max_torque", torque_limits, "N·m", 0, 10,
+                                            "per-joint torque limit (default: 90 % of the URDF limits)");
+    cp.max_torque = Eigen::Map<const Eigen::VectorXd>(tmax.data(), n);
+    cp.R_MS << R[0], R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8];
+    if ((cp.R_MS * cp.R_MS.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 || cp.R_MS.determinant() < 0)
+      throw ParameterError(context().name + ": R_MS is not a rotation matrix");
+    cp.gravity_compensation = mode_ == "servo_jf";
+    Eigen::VectorXd pi = model_->gravity_parameters();
+    if (cp.gravity_compensation) pi = gravity_id::read_parameters(gravity_file, *model_);
+    controller_ = std::make_unique<control::StiffnessController>(*model_, pi, cp);
+    use_fixture_ = fixture == "plane";
+    const Eigen::Vector3d n_M(nrm[0], nrm[1], nrm[2]);
+    if (use_fixture_ && n_M.norm() < 1e-6) throw ParameterError(context().name + ": plane_normal is zero");
+    wall_ = control::PlaneFixture{Eigen::Vector3d(p0[0], p0[1], p0[2]), n_M.normalized()};
+    q_ = Eigen::VectorXd::Zero(n);
+    qd_ = Eigen::VectorXd::Zero(n);
+    data_ = std::make_unique<robot::Data>(*model_);
+
+    if (mode_ == "servo_jf") {
+      jf_pub_ = make_publisher<JointState>("servo_jf", "/" + arm + "/servo_jf", "command_reliable");
+      cmd_.name(model_->joint_names());
+      cmd_.effort().assign(n, 0.0);
+    } else {
+      cf_pub_ = make_publisher<WrenchStamped>("servo_cf", "/" + arm + "/body/servo_cf", "command_reliable");
+      gc_pub_ = make_publisher<std_msgs::msg::dds_::Bool_>("use_gravity_compensation", "/" + arm + "/use_gravity_compensation",
+                                                           "command_reliable");
+      wrench_.header().frame_id(arm + "_tool");
+    }
+    contact_sub_ = make_subscription<ContactState>("contact", "/palpate/contact", "loop");
+    js_sub_ = make_subscription<JointState>("measured_js", "/" + arm + "/measured_js", "loop",
+                                            [this](const JointState& js, const dds::SampleInfo& info) { on_state(js, info); });
+  }
+
+  void on_activate() override {
+    controller_->reset();
+    last_stamp_ns_ = 0;
+    if (gc_pub_) {
+      std_msgs::msg::dds_::Bool_ on;
+      on.data(true);
+      gc_pub_->publish(on);
+    }
+  }
+
+  void on_deactivate() override {
+    // Safe state: no haptic force (the arm's own watchdog drops efforts when we stop).
+    if (jf_pub_) {
+      for (auto& e : cmd_.effort()) e = 0;
+      jf_pub_->publish(cmd_);
+    }
+  }
+
+  void add_figures(ComponentFigures& f) override {
+    f.cycles = cycles_.load();
+    latency_.summary(&f.latency_median_s, &f.latency_p99_s);
+    const auto& st = controller_->status();
+    if (st.rejected_non_finite || rejected_)
+      f.last_error = "rejected " + std::to_string(st.rejected_non_finite + rejected_) + " input(s)";
+  }
+
+ private:
+  void on_state(const JointState& js, const dds::SampleInfo&) {
+    if (state() != LifecycleState::active) return;
+    const int n = model_->dof();
+    if (static_cast<int>(js.position().size()) != n || static_cast<int>(js.velocity().size()) != n) {
+      ++rejected_;
+      return;
+    }
+    for (int i = 0; i < n; ++i) {
+      q_(i) = js.position()[i];
+      qd_(i) = js.velocity()[i];
+    }
+    const int64_t stamp_ns = int64_t(js.header().stamp().sec()) * 1000000000LL + js.header().stamp().nanosec();
+    double dt = last_stamp_ns_ > 0 ? (stamp_ns - last_stamp_ns_) * 1e-9 : 0.001;
+    if (!(dt > 0 && dt < 0.1)) dt = 0.001;  // a repeated or wild stamp: assume the nominal period
+    last_stamp_ns_ = stamp_ns;
+    const Eigen::VectorXd* tau;
+    if (use_fixture_) {
+      tau = &controller_->update_fixture(q_, qd_, wall_, dt);
+    } else {
+      control::HapticInput in;
+      const dds::Latest<ContactState> c = contact_sub_->latest();
+      if (c.sample) {
+        const auto& m = *c.sample;
+        in.in_contact = m.in_contact();
+        in.deflection_S = Eigen::Vector3d(m.deflection().x(), m.deflection().y(), m.deflection().z());
+        in.velocity_S = Eigen::Vector3d(m.velocity().x(), m.velocity().y(), m.velocity().z());
+        const int64_t cs = int64_t(m.header().stamp().sec()) * 1000000000LL + m.header().stamp().nanosec();
+        in.age_s = (dds::now_ns() - cs) * 1e-9;
+      } else {
+        in.age_s = 1e9;  // never heard of a contact: no haptic force
+      }
+      tau = &controller_->update(q_, qd_, in, dt);
+    }
+    if (jf_pub_) {
+      cmd_.header().stamp() = js.header().stamp();
+      for (int i = 0; i < n; ++i) cmd_.effort()[i] = (*tau)(i);
+      jf_pub_->publish(cmd_);
+    } else {
+      wrench_.header().stamp() = js.header().stamp();
+      // body/servo_cf is in the handle frame: F_H = R_MHᵀ F_M.
+      robot::forward_kinematics(*model_, *data_, q_);
+      const Eigen::Matrix3d R_MH = data_->X_BT.linear();
+      const Eigen::Vector3d F_H = R_MH.transpose() * controller_->force_M();
+      wrench_.wrench().force().x(F_H.x());
+      wrench_.wrench().force().y(F_H.y());
+      wrench_.wrench().force().z(F_H.z());
+      cf_pub_->publish(wrench_);
+    }
+    latency_.add((dds::now_ns() - stamp_ns) * 1e-9);
+    cycles_.fetch_add(1, std::memory_order_relaxed);
+  }
+
+  std::unique_ptr<robot::Model> model_;
+  std::unique_ptr<robot::Data> data_;
+  std::unique_ptr<control::StiffnessController> controller_;
+  std::string mode_;
+  bool use_fixture_ = false;
+  control::PlaneFixture wall_;
+  Eigen::VectorXd q_, qd_;
+  int64_t last_stamp_ns_ = 0;
+  uint64_t rejected_ = 0;
+  std::atomic<uint64_t> cycles_{0};
+  LatencyWindow latency_;
+  JointState cmd_;
+  WrenchStamped wrench_;
+  std::unique_ptr<dds::Publisher<JointState>> jf_pub_;
+  std::unique_ptr<dds::Publisher<WrenchStamped>> cf_pub_;
+  std::unique_ptr<dds::Publisher<std_msgs::msg::dds_::Bool_>> gc_pub_;
+  std::unique_ptr<dds::Subscription<ContactState>> contact_sub_;
+  std::unique_ptr<dds::Subscription<JointState>> js_sub_;
+};
+
+}  // namespace palpate
+
+PALPATE_REGISTER_COMPONENT(palpate::MtmControl, "palpate::MtmControl")

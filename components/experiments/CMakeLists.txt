@@ -14,3 +14,10 @@ target_compile_definitions(test_experiments PRIVATE PALPATE_SOURCE_DIR="${PROJEC
 target_link_libraries(test_experiments PRIVATE palpate_experiments GTest::gtest_main)
 add_test(NAME experiments.virtual_wall COMMAND test_experiments)
 set_tests_properties(experiments.virtual_wall PROPERTIES TIMEOUT 300)
+
+# The same experiment as a component graph over loopback DDS must agree with the lock-step run.
+add_test(NAME experiments.virtual_wall_realtime_agrees
+         COMMAND palpate_virtual_wall --check --gravity ${PROJECT_SOURCE_DIR}/config/mtm_gravity.yaml
+                 --out ${CMAKE_CURRENT_BINARY_DIR} --domain 49)
+# RUN_SERIAL: timing on 2 cores should not compete with the other DDS tests.
+set_tests_properties(experiments.virtual_wall_realtime_agrees PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

@@ -22,6 +22,8 @@
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <vector>
+#include <cmath>
 
 using namespace palpate;
 
@@ -49,8 +51,10 @@ std::string list(const Eigen::VectorXd& v) {
 }
 
 /// The wall as a component graph over loopback DDS; the handle trace comes from mtm_sim.
-void run_realtime(const robot::Model& model, const experiments::WallSetup& setup, const std::string& gravity_file,
-                  const std::string& out, int domain) {
+/// Returns the real-time metrics per Kd, in the order of `Bs`.
+std::vector<experiments::WallMetrics> run_realtime(const robot::Model& model, const experiments::WallSetup& setup,
+                                                   const std::string& gravity_file, const std::string& out, int domain) {
+  std::vector<experiments::WallMetrics> result;
   const std::string scenario = out + "/virtual_wall_scenario.yaml";
   experiments::write_scenario(scenario, experiments::wall_hand(model, setup));
   const std::string container = find_container();
@@ -95,8 +99,14 @@ void run_realtime(const robot::Model& model, const experiments::WallSetup& setup
     const auto m = experiments::wall_metrics(tr, setup);
     std::printf("| Kp = 400, Kd = %g | %.2f | %.2f | %.2f | %.2f |\n", B, m.response_time_s, m.offshoot_pct,
                 100 * m.steady_state_error_m, 100 * m.max_penetration_m);
+    result.push_back(m);
   }
+  return result;
 }
+
+// Stated tolerance between the lock-step and the real-time tables (the real-time loop adds
+// about one control period of delay and the vendors' jitter).
+constexpr double kTolResponse_s = 0.1, kTolOffshoot_pct = 2.0, kTolSteady_m = 0.001;
 
 }  // namespace
 
@@ -104,12 +114,13 @@ int main(int argc, char** argv) {
   std::string out = std::string(PALPATE_SOURCE_DIR) + "/docs/experiments";
   std::string gravity_file;
   double rate_hz = 500;
-  bool realtime = false;
+  bool realtime = false, check = false;
   int domain = 33;
   for (int i = 1; i < argc; ++i) {
     const std::string k = argv[i];
-    if (k == "--realtime") {
+    if (k == "--realtime" || k == "--check") {
       realtime = true;
+      check = check || k == "--check";
       continue;
     }
     if (i + 1 >= argc) {
@@ -176,10 +187,12 @@ int main(int argc, char** argv) {
     std::ofstream csv(out + "/virtual_wall.csv");
     if (!csv) throw std::runtime_error(out + "/virtual_wall.csv: cannot write");
     std::vector<experiments::WallTrace> traces;
+    std::vector<experiments::WallMetrics> lockstep;
     const double Bs[3] = {0, 5, 10};
     for (int r = 0; r < 3; ++r) {
       traces.push_back(experiments::run_wall_lockstep(model, setup, 400, Bs[r]));
       const auto m = experiments::wall_metrics(traces.back(), setup);
+      lockstep.push_back(m);
       std::printf("| Kp = 400, Kd = %g | %.2f | %.2f | %.2f | %.2f | %.1f | %.2f | %g |\n", Bs[r], m.response_time_s,
                   m.offshoot_pct, 100 * m.steady_state_error_m, 100 * m.max_penetration_m, paper[r][0], paper[r][1],
                   paper[r][2]);
@@ -193,7 +206,18 @@ int main(int argc, char** argv) {
                              out + "/virtual_wall.csv " + out + "/virtual_wall.png";
     if (std::system(plot.c_str()) != 0) std::fprintf(stderr, "plotting failed (is python3-matplotlib installed?)\n");
     else std::printf("\nwrote %s/virtual_wall.csv and %s/virtual_wall.png\n", out.c_str(), out.c_str());
-    if (realtime) run_realtime(model, setup, gravity_file, out, domain);
+    if (realtime) {
+      const auto rt = run_realtime(model, setup, gravity_file, out, domain);
+      bool agree = true;
+      for (size_t i = 0; i < rt.size(); ++i) {
+        agree = agree && std::abs(rt[i].response_time_s - lockstep[i].response_time_s) <= kTolResponse_s &&
+                std::abs(rt[i].offshoot_pct - lockstep[i].offshoot_pct) <= kTolOffshoot_pct &&
+                std::abs(rt[i].steady_state_error_m - lockstep[i].steady_state_error_m) <= kTolSteady_m;
+      }
+      std::printf("\nlock-step and real-time agree within ±%.2f s, ±%.1f %% (points), ±%.1f mm: %s\n", kTolResponse_s,
+                  kTolOffshoot_pct, 1e3 * kTolSteady_m, agree ? "yes" : "NO");
+      if (check && !agree) return 1;
+    }
   } catch (const std::exception& e) {
     std::cerr << "palpate_virtual_wall: error: " << e.what() << "\n";
     return 1;

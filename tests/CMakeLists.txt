@@ -29,3 +29,8 @@ add_test(NAME graph.shared_memory_cleanup
                  $<TARGET_FILE:palpate_container>)
 # It checks /dev/shm as a whole, so no other Fast DDS shared-memory user may run beside it.
 set_tests_properties(graph.shared_memory_cleanup PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+
+add_test(NAME master.calibration_over_dds
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/master/test_calibration_dds.py
+                 $<TARGET_FILE:palpate_identify_gravity> $<TARGET_FILE:palpate_container>)
+set_tests_properties(master.calibration_over_dds PROPERTIES TIMEOUT 240)

@@ -34,3 +34,11 @@ add_test(NAME master.calibration_over_dds
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/master/test_calibration_dds.py
                  $<TARGET_FILE:palpate_identify_gravity> $<TARGET_FILE:palpate_container>)
 set_tests_properties(master.calibration_over_dds PROPERTIES TIMEOUT 240)
+
+get_property(palpate_component_libs GLOBAL PROPERTY PALPATE_COMPONENT_LIBS)
+add_executable(test_mtm_components master/test_mtm_components.cpp)
+target_compile_definitions(test_mtm_components PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(test_mtm_components PRIVATE palpate_framework palpate_gravity_id GTest::gtest_main
+                      -Wl,--no-as-needed ${palpate_component_libs} -Wl,--as-needed)
+add_test(NAME master.components COMMAND test_mtm_components)
+set_tests_properties(master.components PROPERTIES TIMEOUT 120)

@@ -1,0 +1,142 @@
+// mtm_sim and mtm_control as components over loopback DDS: the watchdog, malformed commands,
+// and the controller's output contract (one command per arm sample, carrying its stamp).
+#include <palpate/component.hpp>
+#include <palpate/gravity_id.hpp>
+#include <palpate/msgs.hpp>
+#include <palpate/robot_model.hpp>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+using namespace palpate;
+using JointState = sensor_msgs::msg::dds_::JointState_;
+
+namespace {
+std::shared_ptr<dds::Participant> participant() {
+  static auto p = [] {
+    dds::ParticipantOptions o;
+    o.domain_id = 52;  // this test's own domain
+    return dds::Participant::create(o);
+  }();
+  return p;
+}
+std::shared_ptr<dds::QosConfig> qos() {
+  return std::make_shared<dds::QosConfig>(dds::QosConfig::load_file(std::string(PALPATE_SOURCE_DIR) + "/config/qos.yaml"));
+}
+/// A component whose ports live under /<ns>/... (remapped), so tests never cross topics.
+std::unique_ptr<Component> make(const std::string& type, const std::string& ns, const std::string& params,
+                                const std::vector<std::string>& ports) {
+  ComponentContext c;
+  c.type = type;
+  c.name = type.substr(type.rfind(':') + 1);
+  c.participant = participant();
+  c.qos = qos();
+  c.parameters = YAML::Load(params);
+  for (const auto& port : ports) c.remap[port] = "/" + ns + "/" + port;
+  auto comp = create_component(c);
+  comp->configure();
+  comp->activate();
+  return comp;
+}
+template <class P>
+bool wait_for(P pred, double s = 5) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(s);
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return pred();
+}
+JointState efforts(std::vector<double> e) {
+  JointState js;
+  js.effort(e);
+  return js;
+}
+}  // namespace
+
+TEST(MtmSimComponent, AppliesEffortsAndZeroesThemWhenCommandsStop) {
+  // The arm is named per test so topics never cross.
+  auto sim = make("palpate::MtmSim", "MTMA", "{rate_hz: 500, command_timeout_s: 0.05}",
+                  {"measured_js", "measured_cp", "servo_jf", "servo_jp"});
+  dds::Publisher<JointState> cmd(*participant(), "/MTMA/servo_jf", qos()->profile("command_reliable"));
+  dds::Subscription<JointState> state(*participant(), "/MTMA/measured_js", qos()->profile("loop"));
+  const std::vector<double> e = {0.1, 0.5, 0.2, 0.01, 0.0, 0.0, 0.0};
+  ASSERT_TRUE(wait_for([&] { return cmd.matched() > 0 && state.matched() > 0; }));
+  const auto applied = [&](const std::vector<double>& want) {
+    const auto l = state.latest();
+    return l.sample && l.sample->effort() == want;
+  };
+  for (int k = 0; k < 40; ++k) {
+    cmd.publish(efforts(e));
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_TRUE(applied(e));
+  // Commands stop: within the timeout (+ margin) the applied effort is zero.
+  EXPECT_TRUE(wait_for([&] { return applied(std::vector<double>(7, 0.0)); }, 0.5));
+  // A command of the wrong size or with NaN is dropped, not applied.
+  // (Commands are a latest-value input read once per update, so space them out.)
+  cmd.publish(efforts({1, 2, 3}));
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  cmd.publish(efforts({NAN, 0, 0, 0, 0, 0, 0}));
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_TRUE(applied(std::vector<double>(7, 0.0)));
+  const ComponentFigures f = sim->figures();
+  EXPECT_NE(f.last_error.find("rejected 2"), std::string::npos) << f.last_error;
+  sim->deactivate();
+}
+
+TEST(MtmControlComponent, OneCommandPerSampleWithItsStampAndGravity) {
+  auto ctl = make("palpate::MtmControl", "MTMB", "{}", {"measured_js", "servo_jf", "contact"});
+  dds::Publisher<JointState> state(*participant(), "/MTMB/measured_js", qos()->profile("loop"));
+  std::mutex m;
+  std::vector<JointState> got;
+  dds::Subscription<JointState> cmd(*participant(), "/MTMB/servo_jf", qos()->profile("command_reliable"),
+                                    [&](const JointState& js, const dds::SampleInfo&) {
+                                      std::lock_guard<std::mutex> lock(m);
+                                      got.push_back(js);
+                                    });
+  ASSERT_TRUE(wait_for([&] { return state.matched() > 0 && cmd.matched() > 0; }));
+  JointState js;
+  const std::vector<double> q = {0.1, 0.3, -0.2, 0.4, 0.1, 0.0, 0.2};
+  js.position(q);
+  js.velocity(std::vector<double>(7, 0.0));
+  js.effort(std::vector<double>(7, 0.0));
+  for (int k = 1; k <= 5; ++k) {
+    js.header().stamp().sec(100);
+    js.header().stamp().nanosec(1000000u * k);
+    state.publish(js);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  js.position({1, 2});  // malformed: ignored
+  state.publish(js);
+  ASSERT_TRUE(wait_for([&] {
+    std::lock_guard<std::mutex> lock(m);
+    return got.size() >= 5;
+  }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  // Deactivating publishes a last (zero) command; Fast DDS delivers it to the local callback
+  // synchronously, so the callback's mutex must not be held across it.
+  std::vector<JointState> commands;
+  {
+    std::lock_guard<std::mutex> lock(m);
+    commands = got;
+  }
+  const std::string last_error = ctl->figures().last_error;
+  ctl->deactivate();
+  got = commands;
+  EXPECT_EQ(got.size(), 5u) << "one command per valid sample";
+  // The command carries the sample's stamp and, outside any contact, is gravity compensation.
+  const robot::Model model = robot::Model::from_urdf_file(std::string(PALPATE_SOURCE_DIR) + "/config/mtm.urdf", "MTMR_base", "MTMR_tool");
+  robot::Data data(model);
+  const Eigen::VectorXd pi = gravity_id::read_parameters(std::string(PALPATE_SOURCE_DIR) + "/config/mtm_gravity.yaml", model);
+  const Eigen::VectorXd g = gravity_id::predict(model, data, pi, Eigen::Map<const Eigen::VectorXd>(q.data(), 7));
+  for (size_t k = 0; k < got.size(); ++k) {
+    EXPECT_EQ(got[k].header().stamp().nanosec(), 1000000u * (k + 1));
+    ASSERT_EQ(got[k].effort().size(), 7u);
+    for (int i = 0; i < 7; ++i) EXPECT_NEAR(got[k].effort()[i], g(i), 1e-9);
+  }
+  EXPECT_NE(last_error.find("rejected 1"), std::string::npos) << last_error;
+}

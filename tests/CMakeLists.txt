@@ -36,9 +36,13 @@ add_test(NAME master.calibration_over_dds
 set_tests_properties(master.calibration_over_dds PROPERTIES TIMEOUT 240)
 
 get_property(palpate_component_libs GLOBAL PROPERTY PALPATE_COMPONENT_LIBS)
-add_executable(test_mtm_components master/test_mtm_components.cpp)
+set(joint_state_pubsub_for_tests ${CMAKE_BINARY_DIR}/idl_gen/fastdds/sensor_msgs/msg/JointStatePubSubTypes.cxx)
+set_source_files_properties(${joint_state_pubsub_for_tests} PROPERTIES GENERATED TRUE)
+add_executable(test_mtm_components master/test_mtm_components.cpp master/raw_fastdds_relay.cpp ${joint_state_pubsub_for_tests})
+add_dependencies(test_mtm_components palpate_msgs)
 target_compile_definitions(test_mtm_components PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(test_mtm_components PRIVATE palpate_framework palpate_gravity_id GTest::gtest_main
+target_link_libraries(test_mtm_components PRIVATE palpate_framework palpate_gravity_id GTest::gtest_main fastrtps
+                      -Wl,--whole-archive palpate_alloc_counter -Wl,--no-whole-archive
                       -Wl,--no-as-needed ${palpate_component_libs} -Wl,--as-needed)
 add_test(NAME master.components COMMAND test_mtm_components)
 set_tests_properties(master.components PROPERTIES TIMEOUT 120)

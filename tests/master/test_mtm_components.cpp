@@ -5,9 +5,13 @@
 #include <palpate/msgs.hpp>
 #include <palpate/robot_model.hpp>
 
+#include "alloc_counter.hpp"
+#include "raw_fastdds_relay.hpp"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <thread>
 
@@ -139,4 +143,55 @@ TEST(MtmControlComponent, OneCommandPerSampleWithItsStampAndGravity) {
     for (int i = 0; i < 7; ++i) EXPECT_NEAR(got[k].effort()[i], g(i), 1e-9);
   }
   EXPECT_NE(last_error.find("rejected 1"), std::string::npos) << last_error;
+}
+
+TEST(MtmControlComponent, TheLoopPathAddsNoAllocationToTheVendors) {
+  // Fast DDS delivers to readers of the same participant on the writer's thread, so one
+  // publish of measured_js on this thread runs, synchronously and on this thread: palpate's
+  // serialization, the vendor's write and delivery, deserialization into the subscription's
+  // slot, MtmControl's whole callback (controller, command message) and its servo_jf publish.
+  auto ctl = make("palpate::MtmControl", "MTMC", "{}", {"measured_js", "servo_jf", "contact"});
+  dds::Publisher<JointState> state(*participant(), "/MTMC/measured_js", qos()->profile("loop"));
+  dds::Subscription<JointState> cmd(*participant(), "/MTMC/servo_jf", qos()->profile("command_reliable"));
+  ASSERT_TRUE(wait_for([&] { return state.matched() > 0 && cmd.matched() > 0; }));
+  JointState js;
+  js.name(std::vector<std::string>{"a", "b", "c", "d", "e", "f", "g"});
+  js.position({0.1, 0.3, -0.2, 0.4, 0.1, 0.0, 0.2});
+  js.velocity(std::vector<double>(7, 0.01));
+  js.effort(std::vector<double>(7, 0.0));
+  const uint64_t before = ctl->figures().cycles;
+  for (int k = 0; k < 200; ++k) {  // warm up: pools and vector capacities settle
+    js.header().stamp().nanosec(1000000u * k);
+    state.publish(js);
+  }
+  size_t allocations = 0;
+  {
+    palpate::test::CountAllocations counter;
+    for (int k = 200; k < 400; ++k) {
+      js.header().stamp().nanosec(1000000u * k);
+      state.publish(js);
+    }
+    allocations = counter.count();
+  }
+  const uint64_t cycles = ctl->figures().cycles - before;
+  ctl->deactivate();
+  EXPECT_EQ(cycles, 400u) << "the controller must have run once per sample, on this thread";
+
+  // Fast DDS 2.9 itself allocates per sample (reader history bookkeeping, the reliable
+  // writer's per-reader change lists). Baseline: the same vendor operations — one
+  // best-effort write and delivery, one reliable write and delivery, same QoS — through a
+  // relay written against raw Fast DDS. palpate's path may not allocate more than that.
+  test::RawFastRelay raw(52, "rt/MTMC/raw_a", "rt/MTMC/raw_b");
+  ASSERT_TRUE(wait_for([&] { return raw.matched(); }));
+  for (unsigned k = 0; k < 200; ++k) raw.publish_a(k);
+  size_t raw_allocations = 0;
+  {
+    palpate::test::CountAllocations counter;
+    for (unsigned k = 200; k < 400; ++k) raw.publish_a(k);
+    raw_allocations = counter.count();
+  }
+  EXPECT_EQ(raw.relayed(), 400u);
+  std::printf("allocations in 200 loop iterations: palpate (controller + 2 DDS hops) %zu, raw Fast DDS relay %zu\n",
+              allocations, raw_allocations);
+  EXPECT_LE(allocations, raw_allocations) << "palpate adds allocations to the loop path";
 }

@@ -195,3 +195,36 @@ TEST(MtmControlComponent, TheLoopPathAddsNoAllocationToTheVendors) {
               allocations, raw_allocations);
   EXPECT_LE(allocations, raw_allocations) << "palpate adds allocations to the loop path";
 }
+
+TEST(MtmControlComponent, ServoCfModeSendsABodyWrenchAndAsksForGravityCompensation) {
+  // A real dVRK compensates gravity itself: palpate sends only the haptic force, in the
+  // handle frame, on body/servo_cf, and turns the arm's gravity compensation on.
+  std::atomic<int> gc_on{0};
+  dds::Subscription<std_msgs::msg::dds_::Bool_> gc(*participant(), "/MTMD/use_gravity_compensation",
+                                                   qos()->profile("command_reliable"),
+                                                   [&](const std_msgs::msg::dds_::Bool_& b, const dds::SampleInfo&) {
+                                                     if (b.data()) ++gc_on;
+                                                   });
+  dds::Subscription<geometry_msgs::msg::dds_::WrenchStamped_> cf(*participant(), "/MTMD/servo_cf",  // port servo_cf, remapped
+                                                                  qos()->profile("command_reliable"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  auto ctl = make("palpate::MtmControl", "MTMD",
+                  "{mode: servo_cf, fixture: plane, plane_point: [0, -0.30, 0], K: [400, 400, 400]}",
+                  {"measured_js", "servo_cf", "use_gravity_compensation", "contact"});
+  dds::Publisher<JointState> state(*participant(), "/MTMD/measured_js", qos()->profile("loop"));
+  ASSERT_TRUE(wait_for([&] { return state.matched() > 0 && cf.matched() > 0; }));
+  JointState js;
+  js.position({0, 0, 0.2, 0, 0, 0, 0});  // handle at y ≈ −0.327: 2.7 cm inside the wall
+  js.velocity(std::vector<double>(7, 0.0));
+  for (int k = 1; k <= 20; ++k) {
+    js.header().stamp().nanosec(1000000u * k);
+    state.publish(js);
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  ASSERT_TRUE(wait_for([&] { return cf.latest().sample != nullptr; }));
+  const auto& w = cf.latest().sample->wrench().force();
+  const double F = std::sqrt(w.x() * w.x() + w.y() * w.y() + w.z() * w.z());
+  EXPECT_NEAR(F, 6.0, 1e-6) << "400 N/m × 2.7 cm saturates at max_force (6 N)";
+  EXPECT_GE(gc_on.load(), 1);
+  ctl->deactivate();
+}

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 using namespace palpate;
 using Eigen::VectorXd;
 
@@ -111,4 +113,33 @@ TEST(MtmPlant, AdvanceDoesNotAllocate) {
   palpate::test::CountAllocations counter;
   for (int k = 0; k < 20; ++k) plant.advance(tau, Eigen::Vector3d(1, 0, 0), 0.001);
   EXPECT_EQ(counter.count(), 0u);
+}
+
+TEST(OperatorHand, ScenarioFileAndPath) {
+  const std::string path = testing::TempDir() + "/scenario.yaml";
+  auto write = [&](const char* text) {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fputs(text, f);
+    std::fclose(f);
+  };
+  write("stiffness: 300\ndamping: 4\nmass: 0.2\npath:\n  - {t: 0, p: [0, -0.3, 0]}\n  - {t: 1, p: [0, -0.4, 0]}\n");
+  const sim::OperatorHand h = sim::OperatorHand::from_yaml_file(path);
+  EXPECT_EQ(h.stiffness, 300);
+  ASSERT_EQ(h.path.size(), 2u);
+  Eigen::Vector3d p, v;
+  h.desired(0.5, p, v);  // smoothstep half-way: position mid-way, speed 1.5× the average
+  EXPECT_NEAR(p.y(), -0.35, 1e-12);
+  EXPECT_NEAR(v.y(), -0.15, 1e-12);
+  h.desired(2.0, p, v);
+  EXPECT_NEAR(p.y(), -0.4, 1e-12);
+  EXPECT_EQ(v.norm(), 0.0);
+  // F = K_h (p_des − p) + B_h (v_des − v)
+  EXPECT_NEAR(h.force(2.0, Eigen::Vector3d(0, -0.39, 0), Eigen::Vector3d(0, 0.1, 0)).y(), 300 * -0.01 + 4 * -0.1, 1e-12);
+  for (const char* bad : {"path: []\n", "stiffness: -1\npath:\n  - {t: 0, p: [0, 0, 0]}\n",
+                          "path:\n  - {t: 1, p: [0, 0, 0]}\n  - {t: 0, p: [0, 0, 0]}\n",
+                          "path:\n  - {t: 0, p: [0, 0]}\n", "stifness: 3\npath:\n  - {t: 0, p: [0, 0, 0]}\n"}) {
+    write(bad);
+    EXPECT_THROW(sim::OperatorHand::from_yaml_file(path), std::runtime_error) << bad;
+  }
+  EXPECT_THROW(sim::OperatorHand::from_yaml_file("/nonexistent.yaml"), std::runtime_error);
 }

@@ -1,3 +1,4 @@
+# demo-watch: /relay/MTMR/measured_js
 # The foundation demo graph: a simulated arm's joint states (Fast DDS) relayed by a second
 # process on the other vendor (Cyclone DDS), watched by the CLI. Until the closed haptic
 # loop exists, this is what bringup/demo runs.

@@ -53,7 +53,9 @@ class MtmSim : public Component {
     pp.unmodeled_effects = unmodeled;
     pp.step_s = step_s;
     if (!scenario.empty()) {
-      hand_ = std::make_unique<sim::OperatorHand>(sim::OperatorHand::from_yaml_file(scenario));
+      // A relative scenario path is relative to the repository (like the graph files' paths).
+      const std::string file = scenario[0] == '/' ? scenario : std::string(PALPATE_SOURCE_DIR) + "/" + scenario;
+      hand_ = std::make_unique<sim::OperatorHand>(sim::OperatorHand::from_yaml_file(file));
       pp.hand_mass = hand_->mass;
     }
     plant_ = std::make_unique<sim::MtmPlant>(*model_, pp);

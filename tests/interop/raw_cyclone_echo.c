@@ -2,8 +2,9 @@
  * with nothing of palpate in it: it takes sensor_msgs/JointState samples from
  * rt/<prefix>/in, appends 1000 to every position, and writes them to rt/<prefix>/out.
  *
- * usage: raw_cyclone_echo DOMAIN PREFIX TIMEOUT_S   (configure loopback via CYCLONEDDS_URI)
- * exit 0 after echoing 20 samples, 1 on timeout or error. */
+ * usage: raw_cyclone_echo DOMAIN PREFIX DURATION_S   (configure loopback via CYCLONEDDS_URI)
+ * Echoes for DURATION_S (so late readers still see samples); exit 0 if it echoed at least
+ * 20 samples, 1 otherwise. */
 #include "sensor_msgs/msg/JointState.h"
 
 #include <dds/dds.h>
@@ -37,7 +38,7 @@ int main(int argc, char** argv) {
   int echoed = 0;
   void* samples[1] = {NULL};
   dds_sample_info_t info;
-  while (echoed < 20 && dds_time() < deadline) {
+  while (dds_time() < deadline) {
     const dds_return_t n = dds_take(rd, samples, &info, 1, 1);
     if (n > 0 && info.valid_data) {
       sensor_msgs_msg_dds__JointState_* js = samples[0];
@@ -50,5 +51,5 @@ int main(int argc, char** argv) {
   }
   dds_delete(pp);
   printf("echoed %d samples\n", echoed);
-  return echoed == 20 ? 0 : 1;
+  return echoed >= 20 ? 0 : 1;
 }

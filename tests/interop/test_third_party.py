@@ -32,10 +32,10 @@ class ThirdParty(unittest.TestCase):
         src = subprocess.Popen([CONTAINER, "--graph", graph.name, "--process", "src", "--backend", backend,
                                 "--domain", str(domain)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                text=True, env=env)
-        peer = subprocess.Popen([PEER, str(domain), prefix, "40"], stdout=subprocess.PIPE, text=True, env=env)
+        peer = subprocess.Popen([PEER, str(domain), prefix, "12"], stdout=subprocess.PIPE, text=True, env=env)
         try:
             echo = subprocess.run([CLI, "topic", "echo", prefix + "/out", "-n", "3", "--backend", backend,
-                                   "--duration", "30", "--wait", "10"],
+                                   "--duration", "11", "--wait", "10"],
                                   capture_output=True, text=True, timeout=60, env=env)
             out, _ = peer.communicate(timeout=60)
         finally:

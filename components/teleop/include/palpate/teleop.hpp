@@ -1,0 +1,42 @@
+// Teleop: the dVRK's MTM → PSM mapping (reference.md §4).
+//
+//   p_ST = p_ST0 + scale · R_SM · (p_MH − p_MH0)          positions, anchored when following starts
+//   R_ST = R_SM · R_MH · R_offset,  R_offset = (R_SM · R_MH0)ᵀ · R_ST0   so following starts without a jump
+//
+// M: MTM base, H: MTM handle, S: PSM base, T: PSM tool tip; R_SM is the registration (the
+// MTM base's orientation in the PSM base, camera-aligned on a dVRK). The clutch stops
+// following (the PSM holds its last command); releasing it re-anchors both arms at their
+// current poses, so motion resumes without a jump. Plain math: no DDS, no allocation.
+#pragma once
+
+#include <Eigen/Geometry>
+
+namespace palpate::teleop {
+
+struct TeleopParams {
+  double scale = 0.2;                                   ///< PSM motion per MTM motion
+  Eigen::Matrix3d R_SM = Eigen::Matrix3d::Identity();   ///< registration, M in S
+  bool follow_orientation = true;
+};
+
+class Teleop {
+ public:
+  explicit Teleop(const TeleopParams& params) : p_(params) {}
+  /// Start following from these poses (clutch released, or first engagement).
+  void engage(const Eigen::Isometry3d& X_MH, const Eigen::Isometry3d& X_ST);
+  /// Clutch pressed: stop following; command() returns the last command.
+  void disengage() { following_ = false; }
+  bool following() const { return following_; }
+  /// The PSM command for the current MTM pose.
+  const Eigen::Isometry3d& command(const Eigen::Isometry3d& X_MH);
+  const Eigen::Isometry3d& last_command() const { return X_ST_cmd_; }
+
+ private:
+  TeleopParams p_;
+  bool following_ = false;
+  Eigen::Vector3d p_MH0_ = Eigen::Vector3d::Zero(), p_ST0_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d R_offset_ = Eigen::Matrix3d::Identity();
+  Eigen::Isometry3d X_ST_cmd_ = Eigen::Isometry3d::Identity();
+};
+
+}  // namespace palpate::teleop

@@ -26,10 +26,13 @@ std::string topic_for(const std::string& prefix, const palpate::dds::TypeSupport
   for (auto& c : n) if (c == '/') c = '_';
   return prefix + "/" + n;
 }
-// Equal, except that the transport may pad a payload to a multiple of 4 with zeros.
+// Equal, except that a payload may be padded to a multiple of 4 with zeros, the count of
+// which a writer may state in the encapsulation options (byte 3), as Cyclone does.
 bool same_wire_bytes(const uint8_t* mine, size_t mine_len, const uint8_t* got, size_t got_len) {
-  if (got_len < mine_len || got_len > mine_len + 3) return false;
-  if (std::memcmp(mine, got, mine_len) != 0) return false;
+  if (got_len < mine_len || got_len > mine_len + 3 || mine_len < 4) return false;
+  if (std::memcmp(mine, got, 3) != 0) return false;
+  if (got[3] != mine[3] && got[3] != got_len - mine_len) return false;
+  if (std::memcmp(mine + 4, got + 4, mine_len - 4) != 0) return false;
   for (size_t i = mine_len; i < got_len; ++i)
     if (got[i] != 0) return false;
   return true;

@@ -81,14 +81,21 @@ ddsi_serdata* sd_from_sample(const ddsi_sertype* type, ddsi_serdata_kind kind, c
     return d ? &d->base : nullptr;
   }
   const size_t size = ts.serialized_size(sample);
-  CycloneSerdata* d = new_serdata(type, kind, size);
+  // Cyclone sends payloads in multiples of 4 bytes; pad here, with zeros, and say how many
+  // in the encapsulation options (as Cyclone's own serdata does), so no stale memory goes
+  // on the wire and a receiver knows where the data ends.
+  const size_t padded = (size + 3) & ~size_t(3);
+  CycloneSerdata* d = new_serdata(type, kind, padded);
   if (!d) return nullptr;
   size_t length = 0;
   if (!ts.serialize(sample, d->bytes(), size, &length)) {
     std::free(d);
     return nullptr;
   }
-  d->size = static_cast<uint32_t>(length);
+  const size_t pad = ((length + 3) & ~size_t(3)) - length;
+  std::memset(d->bytes() + length, 0, pad);
+  d->bytes()[3] = static_cast<uint8_t>(pad);  // options (big-endian u16 at bytes 2–3)
+  d->size = static_cast<uint32_t>(length + pad);
   return &d->base;
 }
 

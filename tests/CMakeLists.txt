@@ -46,3 +46,8 @@ target_link_libraries(test_mtm_components PRIVATE palpate_framework palpate_grav
                       -Wl,--no-as-needed ${palpate_component_libs} -Wl,--as-needed)
 add_test(NAME master.components COMMAND test_mtm_components)
 set_tests_properties(master.components PROPERTIES TIMEOUT 120)
+
+add_test(NAME slave.teleop_chain
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/slave/test_teleop_chain.py
+                 $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate>)
+set_tests_properties(slave.teleop_chain PROPERTIES TIMEOUT 180)

@@ -155,6 +155,9 @@ class MtmSim : public Component {
 
   void add_figures(ComponentFigures& f) override {
     if (rejected_ > 0) f.last_error = "rejected " + std::to_string(rejected_) + " malformed command(s)";
+    if (plant_ && plant_->diverged_steps() > 0)
+      f.last_error += (f.last_error.empty() ? "" : "; ") + std::to_string(plant_->diverged_steps()) +
+                      " diverged integration step(s) undone";
   }
 
  private:

@@ -9,3 +9,5 @@ target_compile_definitions(test_psm_sim PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SO
 target_link_libraries(test_psm_sim PRIVATE palpate_psm_sim_core GTest::gtest_main
                       -Wl,--whole-archive palpate_alloc_counter -Wl,--no-whole-archive)
 add_test(NAME psm_sim.unit COMMAND test_psm_sim)
+
+palpate_add_component(psm_sim SOURCES psm_sim_component.cpp LIBS palpate_psm_sim_core)

@@ -7,3 +7,5 @@ install(TARGETS palpate_teleop_core LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 add_executable(test_teleop test/test_teleop.cpp)
 target_link_libraries(test_teleop PRIVATE palpate_teleop_core GTest::gtest_main)
 add_test(NAME teleop.unit COMMAND test_teleop)
+
+palpate_add_component(teleop SOURCES teleop_component.cpp LIBS palpate_teleop_core)

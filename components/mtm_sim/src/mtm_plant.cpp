@@ -108,8 +108,15 @@ void MtmPlant::advance(const Eigen::VectorXd& tau_motor, const Eigen::Vector3d& 
     vt_ = qd_ + h * k3v_;
     k4q_ = vt_;
     acceleration(qt_, vt_, k4v_);
-    q_ += (h / 6) * (k1q_ + 2 * k2q_ + 2 * k3q_ + k4q_);
-    qd_ += (h / 6) * (k1v_ + 2 * k2v_ + 2 * k3v_ + k4v_);
+    qt_ = q_ + (h / 6) * (k1q_ + 2 * k2q_ + 2 * k3q_ + k4q_);
+    vt_ = qd_ + (h / 6) * (k1v_ + 2 * k2v_ + 2 * k3v_ + k4v_);
+    if (qt_.allFinite() && vt_.allFinite()) {
+      q_ = qt_;
+      qd_ = vt_;
+    } else {
+      ++diverged_;  // keep the last finite configuration, at rest
+      qd_.setZero();
+    }
     t_ += h;
   }
 }

@@ -58,6 +58,9 @@ class MtmPlant {
   /// τ_unmodeled at q (N·m): what a rigid-body model misses when holding the arm still.
   Eigen::VectorXd unmodeled_torque(const Eigen::VectorXd& q) const;
   const robot::Model& model() const { return model_; }
+  /// Integration steps that produced non-finite numbers and were undone (state kept,
+  /// velocity zeroed): a simulation safeguard, so no NaN leaves the plant.
+  uint64_t diverged_steps() const { return diverged_; }
   /// Handle pose X_MH for the current state (uses the plant's own Data).
   const Eigen::Isometry3d& handle_pose();
   /// Handle velocity v_MH_M (m/s).
@@ -74,6 +77,7 @@ class MtmPlant {
   Eigen::LDLT<Eigen::MatrixXd> ldlt_;
   Eigen::VectorXd k1q_, k1v_, k2q_, k2v_, k3q_, k3v_, k4q_, k4v_, qt_, vt_;
   double t_ = 0;
+  uint64_t diverged_ = 0;
 };
 
 }  // namespace palpate::sim

@@ -1,0 +1,170 @@
+// palpate::PsmSim — the simulated patient-side manipulator.
+//
+//   input   servo_cp         /PSM1/servo_cp          geometry_msgs/PoseStamped X_ST in PSM1_base (profile "command_reliable")
+//   input   servo_jp         /PSM1/servo_jp          sensor_msgs/JointState positions          (profile "command_reliable")
+//   output  measured_js      /PSM1/measured_js       sensor_msgs/JointState                    (profile "loop")
+//   output  measured_cp      /PSM1/measured_cp       geometry_msgs/PoseStamped, frame PSM1_base (profile "loop")
+//   output  measured_cv      /PSM1/measured_cv       geometry_msgs/TwistStamped [v; ω] in PSM1_base (profile "loop")
+//   output  operating_state  /PSM1/operating_state   crtk_msgs/OperatingState, 10 Hz            (profile "status")
+//   rate    rate_hz (default 1000 Hz); each update: latest command → IK (servo_cp) or target
+//           (servo_jp), then one servo step
+//   params  urdf, arm, rate_hz [Hz], q_start [rad, m], time_constant_s [s]
+//
+// The state messages carry the stamp of the command being tracked (so latency along the
+// loop MTM sample → teleop → PSM → contact → effort is measurable from stamps), or the
+// current time before any command. Unreachable or out-of-limit commands are clamped —
+// the servo never jumps — and counted in the status' last_error.
+#include <palpate/component.hpp>
+#include <palpate/msgs.hpp>
+#include <palpate/psm_arm.hpp>
+
+#include <memory>
+
+namespace palpate {
+
+class PsmSim : public Component {
+ public:
+  explicit PsmSim(const ComponentContext& c) : Component(c) {}
+
+ protected:
+  using JointState = sensor_msgs::msg::dds_::JointState_;
+  using PoseStamped = geometry_msgs::msg::dds_::PoseStamped_;
+  using TwistStamped = geometry_msgs::msg::dds_::TwistStamped_;
+  using OperatingState = crtk_msgs::msg::dds_::OperatingState_;
+
+  void on_configure() override {
+    const std::string urdf = params().declare_string("urdf", std::string(PALPATE_SOURCE_DIR) + "/config/psm.urdf",
+                                                     "URDF of the arm");
+    const std::string arm = params().declare_string("arm", "PSM1", "CRTK namespace of the arm");
+    rate_hz_ = params().declare("rate_hz", 1000, "Hz", 50, 5000, "state publication and servo rate");
+    const auto q0 = params().declare_list("q_start", {0, 0, 0.12, 0, 0, 0}, "rad or m", -5, 5, "initial joints");
+    sim::PsmParams pp;
+    pp.time_constant_s = params().declare("time_constant_s", 0.02, "s", 0.001, 1, "joint servo time constant");
+    model_ = std::make_unique<robot::Model>(robot::Model::from_urdf_file(urdf, arm + "_base", arm + "_tool_tip"));
+    const int n = model_->dof();
+    if (static_cast<int>(q0.size()) != n) throw ParameterError(context().name + ": q_start needs " + std::to_string(n) + " values");
+    arm_ = std::make_unique<sim::PsmArm>(*model_, pp);
+    q_start_ = Eigen::Map<const Eigen::VectorXd>(q0.data(), n);
+    q_cmd_ = Eigen::VectorXd::Zero(n);
+    set_update_rate(rate_hz_);
+    cp_sub_ = make_subscription<PoseStamped>("servo_cp", "/" + arm + "/servo_cp", "command_reliable");
+    jp_sub_ = make_subscription<JointState>("servo_jp", "/" + arm + "/servo_jp", "command_reliable");
+    js_pub_ = make_publisher<JointState>("measured_js", "/" + arm + "/measured_js", "loop");
+    cp_pub_ = make_publisher<PoseStamped>("measured_cp", "/" + arm + "/measured_cp", "loop");
+    cv_pub_ = make_publisher<TwistStamped>("measured_cv", "/" + arm + "/measured_cv", "loop");
+    os_pub_ = make_publisher<OperatingState>("operating_state", "/" + arm + "/operating_state", "status");
+    js_.header().frame_id(arm + "_base");
+    js_.name(model_->joint_names());
+    js_.position().assign(n, 0.0);
+    js_.velocity().assign(n, 0.0);
+    cp_.header().frame_id(arm + "_base");
+    cv_.header().frame_id(arm + "_base");
+    os_.state("ENABLED");
+    os_.is_homed(true);
+  }
+
+  void on_activate() override { arm_->reset(q_start_); }
+
+  void update(double, double) override {
+    const dds::Latest<PoseStamped> cp = cp_sub_->latest();
+    const dds::Latest<JointState> jp = jp_sub_->latest();
+    if (cp.fresh) {
+      const auto& m = *cp.sample;
+      const Eigen::Quaterniond quat(m.pose().orientation().w(), m.pose().orientation().x(), m.pose().orientation().y(),
+                                    m.pose().orientation().z());
+      const Eigen::Vector3d p(m.pose().position().x(), m.pose().position().y(), m.pose().position().z());
+      if (!p.allFinite() || !quat.coeffs().allFinite() || std::abs(quat.norm() - 1) > 1e-3) {
+        ++rejected_;
+      } else {
+        Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+        X.linear() = quat.normalized().toRotationMatrix();
+        X.translation() = p;
+        const sim::IkResult r = arm_->set_target_pose(X);
+        if (r.clamped || !r.reached) ++clamped_;
+        stamp_ = m.header().stamp();
+        have_stamp_ = true;
+      }
+    }
+    if (jp.fresh) {
+      const auto& v = jp.sample->position();
+      if (static_cast<int>(v.size()) != q_cmd_.size()) {
+        ++rejected_;
+      } else {
+        for (int i = 0; i < q_cmd_.size(); ++i) q_cmd_(i) = v[i];
+        if (!arm_->set_target_joints(q_cmd_)) ++clamped_;
+        stamp_ = jp.sample->header().stamp();
+        have_stamp_ = true;
+      }
+    }
+    arm_->step(1.0 / rate_hz_);
+    publish_state();
+  }
+
+  void add_figures(ComponentFigures& f) override {
+    if (rejected_ || clamped_)
+      f.last_error = "rejected " + std::to_string(rejected_) + " malformed, clamped " + std::to_string(clamped_) +
+                     " unreachable or out-of-limit command(s)";
+  }
+
+ private:
+  void publish_state() {
+    builtin_interfaces::msg::dds_::Time_ t = stamp_;
+    if (!have_stamp_) {
+      const int64_t now = dds::now_ns();
+      t.sec(static_cast<int32_t>(now / 1000000000));
+      t.nanosec(static_cast<uint32_t>(now % 1000000000));
+    }
+    for (int i = 0; i < q_cmd_.size(); ++i) {
+      js_.position()[i] = arm_->q()(i);
+      js_.velocity()[i] = arm_->qd()(i);
+    }
+    js_.header().stamp() = t;
+    js_pub_->publish(js_);
+    const Eigen::Isometry3d& X = arm_->tip_pose();
+    const Eigen::Quaterniond quat(X.linear());
+    cp_.header().stamp() = t;
+    cp_.pose().position().x(X.translation().x());
+    cp_.pose().position().y(X.translation().y());
+    cp_.pose().position().z(X.translation().z());
+    cp_.pose().orientation().x(quat.x());
+    cp_.pose().orientation().y(quat.y());
+    cp_.pose().orientation().z(quat.z());
+    cp_.pose().orientation().w(quat.w());
+    cp_pub_->publish(cp_);
+    const Eigen::Matrix<double, 6, 1> V = arm_->tip_velocity();
+    cv_.header().stamp() = t;
+    cv_.twist().linear().x(V(0));
+    cv_.twist().linear().y(V(1));
+    cv_.twist().linear().z(V(2));
+    cv_.twist().angular().x(V(3));
+    cv_.twist().angular().y(V(4));
+    cv_.twist().angular().z(V(5));
+    cv_pub_->publish(cv_);
+    if (++cycle_ % static_cast<uint64_t>(std::max(1.0, rate_hz_ / 10)) == 0) {
+      os_.header().stamp() = t;
+      os_pub_->publish(os_);
+    }
+  }
+
+  std::unique_ptr<robot::Model> model_;
+  std::unique_ptr<sim::PsmArm> arm_;
+  Eigen::VectorXd q_start_, q_cmd_;
+  double rate_hz_ = 1000;
+  uint64_t cycle_ = 0, rejected_ = 0, clamped_ = 0;
+  builtin_interfaces::msg::dds_::Time_ stamp_;
+  bool have_stamp_ = false;
+  JointState js_;
+  PoseStamped cp_;
+  TwistStamped cv_;
+  OperatingState os_;
+  std::unique_ptr<dds::Subscription<PoseStamped>> cp_sub_;
+  std::unique_ptr<dds::Subscription<JointState>> jp_sub_;
+  std::unique_ptr<dds::Publisher<JointState>> js_pub_;
+  std::unique_ptr<dds::Publisher<PoseStamped>> cp_pub_;
+  std::unique_ptr<dds::Publisher<TwistStamped>> cv_pub_;
+  std::unique_ptr<dds::Publisher<OperatingState>> os_pub_;
+};
+
+}  // namespace palpate
+
+PALPATE_REGISTER_COMPONENT(palpate::PsmSim, "palpate::PsmSim")

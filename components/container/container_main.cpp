@@ -11,6 +11,7 @@
 // Exits 0 on SIGINT/SIGTERM after deactivating everything, 2 on a configuration error.
 #include <palpate/component.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/stamp.hpp>
 
 #include <yaml-cpp/yaml.h>
 
@@ -195,8 +196,7 @@ int main(int argc, char** argv) {
       report_qos(*c);
       const ComponentFigures f = c->figures();
       const int64_t t = dds::now_ns();
-      status.header().stamp().sec(static_cast<int32_t>(t / 1000000000));
-      status.header().stamp().nanosec(static_cast<uint32_t>(t % 1000000000));
+      set_time(status.header().stamp(), t);
       status.name(c->context().name);
       status.component_type(c->context().type);
       status.process(c->context().process);

@@ -7,6 +7,7 @@
 #include <palpate/component.hpp>
 #include <palpate/latency_window.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/stamp.hpp>
 
 namespace palpate {
 
@@ -22,8 +23,7 @@ class JointStateRelay : public Component {
     in_ = make_subscription<JointState>("input", "/MTMR/measured_js", "loop",
                                         [this](const JointState& js, const dds::SampleInfo&) {
                                           if (state() != LifecycleState::active) return;
-                                          const int64_t stamp_ns = int64_t(js.header().stamp().sec()) * 1000000000LL +
-                                                                   js.header().stamp().nanosec();
+                                          const int64_t stamp_ns = to_ns(js.header().stamp());
                                           latency_.add((dds::now_ns() - stamp_ns) * 1e-9);
                                           out_->publish(js);
                                           relayed_.fetch_add(1, std::memory_order_relaxed);

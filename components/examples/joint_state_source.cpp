@@ -8,6 +8,7 @@
 // derivative. The stamp is the time of the sample, so downstream latency is measurable.
 #include <palpate/component.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/stamp.hpp>
 
 #include <cmath>
 
@@ -37,8 +38,7 @@ class JointStateSource : public Component {
 
   void update(double t_s, double) override {
     const int64_t now = dds::now_ns();
-    msg_.header().stamp().sec(static_cast<int32_t>(now / 1000000000));
-    msg_.header().stamp().nanosec(static_cast<uint32_t>(now % 1000000000));
+    set_time(msg_.header().stamp(), now);
     const double w = 2 * M_PI * frequency_;
     for (size_t i = 0; i < msg_.position().size(); ++i) {
       msg_.position()[i] = amplitude_ * std::sin(w * t_s + double(i));

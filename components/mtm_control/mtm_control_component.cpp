@@ -18,6 +18,7 @@
 #include <palpate/gravity_id.hpp>
 #include <palpate/latency_window.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/stamp.hpp>
 #include <palpate/stiffness_controller.hpp>
 
 #include <memory>
@@ -132,7 +133,7 @@ class MtmControl : public Component {
       q_(i) = js.position()[i];
       qd_(i) = js.velocity()[i];
     }
-    const int64_t stamp_ns = int64_t(js.header().stamp().sec()) * 1000000000LL + js.header().stamp().nanosec();
+    const int64_t stamp_ns = to_ns(js.header().stamp());
     double dt = last_stamp_ns_ > 0 ? (stamp_ns - last_stamp_ns_) * 1e-9 : 0.001;
     if (!(dt > 0 && dt < 0.1)) dt = 0.001;  // a repeated or wild stamp: assume the nominal period
     last_stamp_ns_ = stamp_ns;
@@ -147,8 +148,7 @@ class MtmControl : public Component {
         in.in_contact = m.in_contact();
         in.deflection_S = Eigen::Vector3d(m.deflection().x(), m.deflection().y(), m.deflection().z());
         in.velocity_S = Eigen::Vector3d(m.velocity().x(), m.velocity().y(), m.velocity().z());
-        const int64_t cs = int64_t(m.header().stamp().sec()) * 1000000000LL + m.header().stamp().nanosec();
-        in.age_s = (dds::now_ns() - cs) * 1e-9;
+        in.age_s = (dds::now_ns() - to_ns(m.header().stamp())) * 1e-9;
       } else {
         in.age_s = 1e9;  // never heard of a contact: no haptic force
       }

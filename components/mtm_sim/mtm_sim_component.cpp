@@ -16,6 +16,7 @@
 #include <palpate/component.hpp>
 #include <palpate/mtm_plant.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/stamp.hpp>
 
 #include <cstdio>
 #include <memory>
@@ -116,7 +117,7 @@ class MtmSim : public Component {
   void publish_state() {
     const int n = model_->dof();
     const int64_t now = dds::now_ns();
-    stamp(js_.header(), now);
+    set_time(js_.header().stamp(), now);
     for (int i = 0; i < n; ++i) {
       js_.position()[i] = plant_->q()(i);
       js_.velocity()[i] = plant_->qd()(i);
@@ -125,7 +126,7 @@ class MtmSim : public Component {
     js_pub_->publish(js_);
     const Eigen::Isometry3d& X_MH = plant_->handle_pose();
     const Eigen::Quaterniond quat(X_MH.linear());
-    stamp(cp_.header(), now);
+    set_time(cp_.header().stamp(), now);
     cp_.pose().position().x(X_MH.translation().x());
     cp_.pose().position().y(X_MH.translation().y());
     cp_.pose().position().z(X_MH.translation().z());
@@ -162,11 +163,6 @@ class MtmSim : public Component {
 
  private:
   enum class Mode { none, effort, position };
-
-  static void stamp(std_msgs::msg::dds_::Header_& h, int64_t ns) {
-    h.stamp().sec(static_cast<int32_t>(ns / 1000000000));
-    h.stamp().nanosec(static_cast<uint32_t>(ns % 1000000000));
-  }
 
   void accept(const JointState& cmd, const dds::SampleInfo& info, bool effort) {
     const auto& v = effort ? cmd.effort() : cmd.position();

@@ -16,6 +16,7 @@
 // the servo never jumps — and counted in the status' last_error.
 #include <palpate/component.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/stamp.hpp>
 #include <palpate/psm_arm.hpp>
 
 #include <memory>
@@ -110,9 +111,7 @@ class PsmSim : public Component {
   void publish_state() {
     builtin_interfaces::msg::dds_::Time_ t = stamp_;
     if (!have_stamp_) {
-      const int64_t now = dds::now_ns();
-      t.sec(static_cast<int32_t>(now / 1000000000));
-      t.nanosec(static_cast<uint32_t>(now % 1000000000));
+      set_time(t, dds::now_ns());
     }
     for (int i = 0; i < q_cmd_.size(); ++i) {
       js_.position()[i] = arm_->q()(i);

@@ -247,14 +247,12 @@ class FastParticipant : public Participant, public fdds::DomainParticipantListen
     record_local(EndpointInfo::Kind::writer, name, type.dds_name, w->writer->guid(), qos);
     FastParticipant* self = this;
     fdds::DataWriter* dw = w->writer;
-    FastWriter* raw = w.get();
-    w->release = [self, dw, name, raw]() {
+    w->release = [self, dw, name]() {
       std::lock_guard<std::mutex> lock(self->entities_mutex_);
       self->forget_local(guid_string(dw->guid()));
       dw->set_listener(nullptr);
       self->publisher_->delete_datawriter(dw);
       self->release_topic(name);
-      (void)raw;
     };
     return std::unique_ptr<WriterImpl>(new WriterHandle(std::move(w)));
   }

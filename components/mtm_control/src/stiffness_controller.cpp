@@ -41,6 +41,8 @@ const Eigen::VectorXd& StiffnessController::update(const Eigen::VectorXd& q, con
   Eigen::Vector3d F = Eigen::Vector3d::Zero();
   if (in.in_contact)
     F = p_.R_MS * (p_.K.cwiseProduct(in.deflection_S) - p_.B.cwiseProduct(in.velocity_S));
+  robot::forward_kinematics(model_, data_, q);
+  robot::jacobian(model_, data_, q);
   return finish(q, F, in.age_s <= p_.input_deadline_s, dt);
 }
 
@@ -94,8 +96,7 @@ const Eigen::VectorXd& StiffnessController::finish(const Eigen::VectorXd& q, con
     ++status_.rate_limited;
   }
   F_M_ = F;
-  robot::forward_kinematics(model_, data_, q);
-  robot::jacobian(model_, data_, q);
+  // data_ holds FK and the Jacobian at q (computed once by the caller).
   p_MH_ = data_.X_BT.translation();
   if (p_.first_three_joints) data_.J_BT.rightCols(model_.dof() - 3).setZero();
   tau_.noalias() = data_.J_BT.topRows<3>().transpose() * F_M_;

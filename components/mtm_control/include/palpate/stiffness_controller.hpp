@@ -81,6 +81,7 @@ class StiffnessController {
 
  private:
   const Eigen::VectorXd& decay(double dt);
+  /// Expects data_ to hold forward kinematics and the Jacobian at q.
   const Eigen::VectorXd& finish(const Eigen::VectorXd& q, const Eigen::Vector3d& F_raw, bool fresh, double dt);
   bool finite(const Eigen::VectorXd& v) const { return v.allFinite(); }
   const robot::Model& model_;

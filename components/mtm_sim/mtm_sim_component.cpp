@@ -83,7 +83,6 @@ class MtmSim : public Component {
   void on_activate() override { plant_->reset(q_start_, Eigen::VectorXd::Zero(model_->dof())); }
 
   void update(double, double) override {
-    const int n = model_->dof();
     // The newest valid command decides: efforts, or a position target for the joint PD.
     const dds::Latest<JointState> jf = jf_sub_->latest();
     const dds::Latest<JointState> jp = jp_sub_->latest();

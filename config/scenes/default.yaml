@@ -1,0 +1,12 @@
+# Default closed-loop scene. Frame: the PSM base (PSM1_base), where the simulated PSM's tool
+# tip starts at (0, 0, -0.1135) m. Paths are relative to the repository root.
+# pose: xyz [m], rpy [rad] (roll about x, then pitch about y, then yaw about z; fixed axes).
+meshes:
+  - id: organ
+    file: scene_meshes/organ_dome.ply
+    xyz: [0.0, 0.0, -0.160]   # dome top at z = -0.140 m
+    rpy: [0.0, 0.0, 0.0]
+  - id: rib
+    file: scene_meshes/rib_bar.stl
+    xyz: [0.0, 0.022, -0.1385]  # lies across the organ, partly sunk into it
+    rpy: [0.0, 0.0, 0.0]

@@ -1,5 +1,9 @@
-# palpate_collision_core: SPR vs scene mesh with FCL, contact strategies. No DDS.
+# palpate_collision_core: SPR vs scene mesh with FCL, contact strategies, scene files. No DDS.
 find_package(fcl REQUIRED)
-palpate_add_core_library(palpate_collision_core SOURCES src/spr_collision.cpp
-  PUBLIC_LIBS Eigen3::Eigen PRIVATE_LIBS fcl)
-palpate_add_unit_test(collision.unit test_collision SOURCES test/test_spr_collision.cpp LIBS palpate_collision_core)
+find_package(assimp REQUIRED)
+palpate_add_core_library(palpate_collision_core SOURCES src/spr_collision.cpp src/scene_io.cpp
+  PUBLIC_LIBS Eigen3::Eigen PRIVATE_LIBS fcl assimp::assimp yaml-cpp)
+palpate_add_unit_test(collision.unit test_collision SOURCES test/test_spr_collision.cpp test/test_scene_io.cpp
+  LIBS palpate_collision_core COUNT_ALLOCATIONS)
+
+palpate_add_component(collision SOURCES collision_component.cpp LIBS palpate_collision_core)

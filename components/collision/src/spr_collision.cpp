@@ -2,8 +2,10 @@
 
 #include <fcl/fcl.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <utility>
@@ -12,19 +14,35 @@ namespace palpate::collision {
 
 Strategy parse_strategy(const std::string& name) {
   if (name == "paper_average") return Strategy::paper_average;
+  if (name == "paper_plane") return Strategy::paper_plane;
   if (name == "nearest") return Strategy::nearest;
-  throw std::invalid_argument("unknown contact strategy '" + name + "' (expected paper_average or nearest)");
+  if (name == "proxy") return Strategy::proxy;
+  throw std::invalid_argument("unknown contact strategy '" + name +
+                              "' (expected paper_average, paper_plane, nearest or proxy)");
 }
 
-const char* to_string(Strategy s) { return s == Strategy::nearest ? "nearest" : "paper_average"; }
+const char* to_string(Strategy s) {
+  switch (s) {
+    case Strategy::paper_average: return "paper_average";
+    case Strategy::paper_plane: return "paper_plane";
+    case Strategy::nearest: return "nearest";
+    case Strategy::proxy: return "proxy";
+  }
+  return "?";
+}
 
 MeshReport validate(TriangleMesh& m) {
   MeshReport r;
   if (m.vertices.empty() || m.triangles.empty()) throw MeshError("mesh: no vertices or no triangles");
+  if (!m.part.empty() && m.part.size() != m.triangles.size())
+    throw MeshError("mesh: " + std::to_string(m.part.size()) + " part indices for " +
+                    std::to_string(m.triangles.size()) + " triangles");
   for (size_t i = 0; i < m.vertices.size(); ++i)
     if (!m.vertices[i].allFinite()) throw MeshError("mesh: vertex " + std::to_string(i) + " is not finite");
   std::vector<Eigen::Vector3i> kept;
+  std::vector<int> kept_part;
   kept.reserve(m.triangles.size());
+  kept_part.reserve(m.triangles.size());
   for (size_t t = 0; t < m.triangles.size(); ++t) {
     const Eigen::Vector3i& f = m.triangles[t];
     for (int k = 0; k < 3; ++k)
@@ -37,45 +55,98 @@ MeshReport validate(TriangleMesh& m) {
       continue;
     }
     kept.push_back(f);
+    kept_part.push_back(m.part.empty() ? 0 : m.part[t]);
   }
   if (kept.empty()) throw MeshError("mesh: every triangle is degenerate");
   m.triangles.swap(kept);
+  m.part.swap(kept_part);
   return r;
 }
 
 struct SceneModelImpl {
   TriangleMesh mesh;
   MeshReport report;
-  std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> bvh;
+  std::shared_ptr<fcl::BVHModel<fcl::OBBd>> bvh;
   std::unique_ptr<fcl::CollisionObjectd> object;
-  std::vector<Eigen::Vector3d> face_normal;    // unit
-  std::vector<Eigen::Vector3d> vertex_normal;  // angle-weighted pseudonormals
-  std::map<std::pair<int, int>, Eigen::Vector3d> edge_normal;  // sum of the two faces' normals
+  std::vector<Eigen::Vector3d> face_normal;                  // unit
+  std::vector<Eigen::Vector3d> vertex_normal;                // angle-weighted pseudonormals
+  std::vector<std::array<Eigen::Vector3d, 3>> edge_normal;   // edge k = (k, k+1) of each triangle: sum of its faces' normals
+  std::vector<std::array<Eigen::Vector3d, 3>> corner_normal; // unit, shading normals of each corner
+  std::vector<std::array<bool, 3>> edge_smooth;              // both faces within the crease angle
+  std::vector<bool> vertex_smooth;                           // every edge at the vertex smooth
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double extent = 0;  // half the bounding box diagonal
 };
 
-SceneModel::SceneModel(TriangleMesh mesh) : impl_(std::make_unique<SceneModelImpl>()) {
+namespace {
+double corner_angle(const TriangleMesh& m, const Eigen::Vector3i& f, int k) {
+  const auto& V = m.vertices;
+  const Eigen::Vector3d a = (V[f((k + 1) % 3)] - V[f(k)]).normalized();
+  const Eigen::Vector3d b = (V[f((k + 2) % 3)] - V[f(k)]).normalized();
+  return std::acos(std::clamp(a.dot(b), -1.0, 1.0));
+}
+}  // namespace
+
+SceneModel::SceneModel(TriangleMesh mesh, double crease_deg) : impl_(std::make_unique<SceneModelImpl>()) {
   SceneModelImpl& s = *impl_;
   s.report = validate(mesh);
   s.mesh = std::move(mesh);
   const auto& V = s.mesh.vertices;
-  std::vector<fcl::Vector3d> verts(V.begin(), V.end());
-  std::vector<fcl::Triangle> tris;
-  tris.reserve(s.mesh.triangles.size());
+  const auto& T = s.mesh.triangles;
+  const size_t nt = T.size();
+  const double cos_crease = std::cos(crease_deg * M_PI / 180);
+  s.face_normal.resize(nt);
   s.vertex_normal.assign(V.size(), Eigen::Vector3d::Zero());
-  for (const auto& f : s.mesh.triangles) {
-    tris.emplace_back(f(0), f(1), f(2));
+  std::map<std::pair<int, int>, std::vector<int>> edge_faces;
+  std::vector<std::vector<std::pair<int, int>>> vertex_corners(V.size());  // (triangle, corner)
+  for (size_t t = 0; t < nt; ++t) {
+    const Eigen::Vector3i& f = T[t];
     const Eigen::Vector3d n = (V[f(1)] - V[f(0)]).cross(V[f(2)] - V[f(0)]).normalized();
-    s.face_normal.push_back(n);
+    s.face_normal[t] = n;
     for (int k = 0; k < 3; ++k) {
-      const Eigen::Vector3d a = (V[f((k + 1) % 3)] - V[f(k)]).normalized();
-      const Eigen::Vector3d b = (V[f((k + 2) % 3)] - V[f(k)]).normalized();
-      s.vertex_normal[f(k)] += std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * n;  // angle-weighted
+      s.vertex_normal[f(k)] += corner_angle(s.mesh, f, k) * n;
+      vertex_corners[f(k)].emplace_back(static_cast<int>(t), k);
       const int i = f(k), j = f((k + 1) % 3);
-      // (Eigen vectors are not zero-initialised: start the sum explicitly.)
-      s.edge_normal.try_emplace({std::min(i, j), std::max(i, j)}, Eigen::Vector3d::Zero()).first->second += n;
+      edge_faces[{std::min(i, j), std::max(i, j)}].push_back(static_cast<int>(t));
     }
   }
-  s.bvh = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+  s.edge_normal.resize(nt);
+  s.edge_smooth.resize(nt);
+  s.vertex_smooth.assign(V.size(), true);
+  for (size_t t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int i = T[t](k), j = T[t]((k + 1) % 3);
+      const std::vector<int>& faces = edge_faces.at({std::min(i, j), std::max(i, j)});
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();  // (Eigen vectors are not zero-initialised)
+      for (int g : faces) sum += s.face_normal[g];
+      s.edge_normal[t][k] = sum;
+      // Smooth: exactly two faces (a manifold interior edge) meeting within the crease angle.
+      const bool smooth = faces.size() == 2 && s.face_normal[faces[0]].dot(s.face_normal[faces[1]]) >= cos_crease;
+      s.edge_smooth[t][k] = smooth;
+      if (!smooth) s.vertex_smooth[i] = s.vertex_smooth[j] = false;
+    }
+  // Corner normals: angle-weighted over the faces at the vertex within the crease angle of
+  // this face (smoothing groups), so shading never blends across a sharp edge.
+  s.corner_normal.resize(nt);
+  for (size_t t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      for (const auto& [g, c] : vertex_corners[T[t](k)])
+        if (s.face_normal[g].dot(s.face_normal[t]) >= cos_crease) sum += corner_angle(s.mesh, T[g], c) * s.face_normal[g];
+      s.corner_normal[t][k] = sum.norm() > 1e-12 ? Eigen::Vector3d(sum.normalized()) : s.face_normal[t];
+    }
+  Eigen::Vector3d lo = V[0], hi = V[0];
+  for (const auto& v : V) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  s.centre = (lo + hi) / 2;
+  s.extent = (hi - lo).norm() / 2;
+  std::vector<fcl::Vector3d> verts(V.begin(), V.end());
+  std::vector<fcl::Triangle> tris;
+  tris.reserve(nt);
+  for (const auto& f : T) tris.emplace_back(f(0), f(1), f(2));
+  s.bvh = std::make_shared<fcl::BVHModel<fcl::OBBd>>();
   s.bvh->beginModel();
   s.bvh->addSubModel(verts, tris);
   s.bvh->endModel();
@@ -85,23 +156,6 @@ SceneModel::SceneModel(TriangleMesh mesh) : impl_(std::make_unique<SceneModelImp
 SceneModel::~SceneModel() = default;
 const TriangleMesh& SceneModel::mesh() const { return impl_->mesh; }
 const MeshReport& SceneModel::report() const { return impl_->report; }
-
-struct SprQueryImpl {
-  std::shared_ptr<fcl::Sphered> sphere;
-  std::unique_ptr<fcl::CollisionObjectd> object;
-  fcl::CollisionRequestd request;
-  fcl::CollisionResultd result;
-};
-
-SprQuery::SprQuery(const SceneModel& scene, double radius, Strategy strategy, size_t max_contacts)
-    : scene_(scene), radius_(radius), strategy_(strategy), impl_(std::make_unique<SprQueryImpl>()) {
-  if (!(radius > 0) || !std::isfinite(radius)) throw std::invalid_argument("SPR radius must be > 0");
-  impl_->sphere = std::make_shared<fcl::Sphered>(radius);
-  impl_->object = std::make_unique<fcl::CollisionObjectd>(impl_->sphere, fcl::Transform3d::Identity());
-  impl_->request = fcl::CollisionRequestd(max_contacts, true);
-}
-
-SprQuery::~SprQuery() = default;
 
 namespace {
 /// Closest point on triangle (a, b, c) to p, and which feature holds it: 0..2 vertex index
@@ -126,65 +180,411 @@ Eigen::Vector3d closest_on_triangle(const Eigen::Vector3d& p, const Eigen::Vecto
   const double denom = 1 / (va + vb + vc);
   return feature = 6, a + ab * (vb * denom) + ac * (vc * denom);
 }
+
+/// Barycentric coordinates of q (in the triangle's plane) in (a, b, c).
+Eigen::Vector3d barycentric(const Eigen::Vector3d& q, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                            const Eigen::Vector3d& c) {
+  const Eigen::Vector3d v0 = b - a, v1 = c - a, v2 = q - a;
+  const double d00 = v0.dot(v0), d01 = v0.dot(v1), d11 = v1.dot(v1), d20 = v2.dot(v0), d21 = v2.dot(v1);
+  const double den = d00 * d11 - d01 * d01;
+  const double v = (d11 * d20 - d01 * d21) / den, w = (d00 * d21 - d01 * d20) / den;
+  return {1 - v - w, v, w};
+}
+
+struct Nearest {
+  double distance = INFINITY;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  int triangle = -1;
+  int feature = 6;
+};
+
+/// Smallest root in (-inf, 1] of a t² + b t + c = 0 that enters the surface (c > 0 outside).
+/// Returns 0 when already inside (c ≤ 0) and moving further in (b < 0); > 1 for no hit.
+double entry_time(double a, double b, double c) {
+  if (c <= 0) return b < 0 ? 0.0 : 2.0;
+  if (a < 1e-30) return 2.0;
+  const double disc = b * b - 4 * a * c;
+  if (disc < 0) return 2.0;
+  const double t = (-b - std::sqrt(disc)) / (2 * a);
+  return t >= 0 ? t : 2.0;
+}
 }  // namespace
+
+struct SprQueryImpl {
+  const SceneModelImpl* s = nullptr;
+  std::shared_ptr<fcl::Sphered> sphere;
+  std::unique_ptr<fcl::CollisionObjectd> object;
+  fcl::CollisionRequestd request;
+  fcl::CollisionResultd result;
+  std::vector<int> candidates;  // triangles of the last gather
+  // proxy history
+  bool have_proxy = false;
+  bool proxy_touching = false;
+  Eigen::Vector3d proxy = Eigen::Vector3d::Zero();
+  Eigen::Vector3d tangential = Eigen::Vector3d::Zero();  // friction deflection of the last query
+  // paper_plane trail (ring buffer)
+  std::vector<Eigen::Vector3d> trail;
+  int trail_n = 0, trail_head = 0;
+
+  /// FCL broad + narrow phase for a sphere of radius R at c; fills candidates and contacts.
+  size_t gather(const Eigen::Vector3d& c, double R, std::vector<RawContact>& contacts, bool& truncated) {
+    sphere->radius = R;
+    sphere->computeLocalAABB();
+    object->setTranslation(fcl::Vector3d(c.x(), c.y(), c.z()));
+    object->computeAABB();
+    result.clear();
+    fcl::collide(s->object.get(), object.get(), request, result);
+    const size_t n = result.numContacts();
+    truncated = n >= request.num_max_contacts;
+    candidates.clear();
+    contacts.clear();
+    for (size_t i = 0; i < n; ++i) {
+      const auto& k = result.getContact(i);
+      if (k.b1 < 0 || static_cast<size_t>(k.b1) >= s->mesh.triangles.size()) continue;
+      candidates.push_back(k.b1);
+      RawContact rc;
+      rc.position = Eigen::Vector3d(k.pos.x(), k.pos.y(), k.pos.z());
+      rc.normal = Eigen::Vector3d(k.normal.x(), k.normal.y(), k.normal.z());
+      rc.depth = -k.penetration_depth;
+      rc.triangle = k.b1;
+      rc.part = s->mesh.part.empty() ? 0 : s->mesh.part[k.b1];
+      contacts.push_back(rc);
+    }
+    return candidates.size();
+  }
+
+  Nearest nearest(const Eigen::Vector3d& p) const {
+    Nearest best;
+    for (int t : candidates) {
+      const Eigen::Vector3i& f = s->mesh.triangles[t];
+      int feature = 6;
+      const Eigen::Vector3d cp =
+          closest_on_triangle(p, s->mesh.vertices[f(0)], s->mesh.vertices[f(1)], s->mesh.vertices[f(2)], feature);
+      const double d = (p - cp).norm();
+      if (d < best.distance) best = Nearest{d, cp, t, feature};
+    }
+    return best;
+  }
+
+  Eigen::Vector3d pseudonormal(const Nearest& n) const {
+    const Eigen::Vector3i& f = s->mesh.triangles[n.triangle];
+    if (n.feature == 6) return s->face_normal[n.triangle];
+    if (n.feature < 3) return s->vertex_normal[f(n.feature)];
+    return s->edge_normal[n.triangle][n.feature - 3];
+  }
+
+  /// Force-shading normal at the nearest point, or the rounded geometric normal across creases.
+  Eigen::Vector3d shaded(const Nearest& n, const Eigen::Vector3d& geometric) const {
+    const int t = n.triangle;
+    const Eigen::Vector3i& f = s->mesh.triangles[t];
+    if (n.feature < 3 && !s->vertex_smooth[f(n.feature)]) return geometric;
+    if (n.feature >= 3 && n.feature < 6 && !s->edge_smooth[t][n.feature - 3]) return geometric;
+    const auto& V = s->mesh.vertices;
+    const Eigen::Vector3d w = barycentric(n.point, V[f(0)], V[f(1)], V[f(2)]).cwiseMax(0.0);
+    const auto& N = s->corner_normal[t];
+    const Eigen::Vector3d sum = w(0) * N[0] + w(1) * N[1] + w(2) * N[2];
+    return sum.norm() > 1e-12 ? Eigen::Vector3d(sum.normalized()) : geometric;
+  }
+
+  /// Earliest t in [0, 1] at which a sphere of radius r moving from c0 by d touches a
+  /// candidate triangle (face, edge or vertex; faces are two-sided); > 1 if none.
+  double sweep(const Eigen::Vector3d& c0, const Eigen::Vector3d& d, double r, Eigen::Vector3d& touch) const {
+    double best = 2.0;
+    const auto& V = s->mesh.vertices;
+    const double dd = d.dot(d);
+    for (int t : candidates) {
+      const Eigen::Vector3i& f = s->mesh.triangles[t];
+      const Eigen::Vector3d& a = V[f(0)];
+      const Eigen::Vector3d& n = s->face_normal[t];
+      // Face: the sphere's leading point reaches the plane inside the triangle.
+      const double s0 = n.dot(c0 - a), dn = n.dot(d);
+      const double side = s0 >= 0 ? 1.0 : -1.0;
+      if (side * dn < 0) {
+        const double h = std::abs(s0);
+        // Approaching the plane: the leading point reaches it at tf; already overlapping the
+        // plane (h < r, only by rounding): touching now if the centre projects inside.
+        const double tf = h >= r ? (h - r) / (-side * dn) : 0.0;
+        if (tf < best) {
+          const Eigen::Vector3d q = h >= r ? Eigen::Vector3d(c0 + tf * d - side * r * n) : Eigen::Vector3d(c0 - s0 * n);
+          if (barycentric(q, a, V[f(1)], V[f(2)]).minCoeff() >= -1e-12) {
+            best = tf;
+            touch = q;
+          }
+        }
+      }
+      // Edges: the swept centre enters the capsule of radius r around the edge.
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector3d& p0 = V[f(k)];
+        const Eigen::Vector3d e = V[f((k + 1) % 3)] - p0, m = c0 - p0;
+        const double ee = e.dot(e), ed = e.dot(d), em = e.dot(m);
+        const double A = ee * dd - ed * ed, B = 2 * (ee * m.dot(d) - ed * em), C = ee * m.dot(m) - em * em - r * r * ee;
+        const double te = entry_time(A, B, C);
+        if (te < best) {
+          const double u = (em + te * ed) / ee;
+          if (u >= 0 && u <= 1) {
+            best = te;
+            touch = p0 + u * e;
+          }
+        }
+        // Vertex k.
+        const double tv = entry_time(dd, 2 * m.dot(d), m.dot(m) - r * r);
+        if (tv < best) {
+          best = tv;
+          touch = p0;
+        }
+      }
+    }
+    return best;
+  }
+
+  void clear_trail() { trail_n = trail_head = 0; }
+  void push_trail(const Eigen::Vector3d& p, double spacing) {
+    const int cap = static_cast<int>(trail.size());
+    if (trail_n > 0) {
+      const Eigen::Vector3d& last = trail[(trail_head + cap - 1) % cap];
+      if ((p - last).norm() < spacing) return;
+    }
+    trail[trail_head] = p;
+    trail_head = (trail_head + 1) % cap;
+    trail_n = std::min(trail_n + 1, cap);
+  }
+};
+
+SprQuery::SprQuery(const SceneModel& scene, double radius, Strategy strategy, size_t max_contacts)
+    : SprQuery(scene, [&] {
+        SprOptions o;
+        o.radius = radius;
+        o.strategy = strategy;
+        o.max_contacts = max_contacts;
+        return o;
+      }()) {}
+
+SprQuery::SprQuery(const SceneModel& scene, const SprOptions& options)
+    : scene_(scene), options_(options), impl_(std::make_unique<SprQueryImpl>()) {
+  if (!(options.radius > 0) || !std::isfinite(options.radius)) throw std::invalid_argument("SPR radius must be > 0");
+  if (options.max_contacts < 1) throw std::invalid_argument("SPR max_contacts must be >= 1");
+  if (!(options.friction >= 0) || !std::isfinite(options.friction)) throw std::invalid_argument("SPR friction must be >= 0");
+  if (options.plane_points < 3) throw std::invalid_argument("paper_plane needs plane_points >= 3");
+  SprQueryImpl& q = *impl_;
+  q.s = &scene.impl();
+  q.sphere = std::make_shared<fcl::Sphered>(options.radius);
+  q.object = std::make_unique<fcl::CollisionObjectd>(q.sphere, fcl::Transform3d::Identity());
+  q.request = fcl::CollisionRequestd(options.max_contacts, true);
+  q.trail.assign(options.plane_points, Eigen::Vector3d::Zero());
+  contacts_.reserve(options.max_contacts);
+  q.candidates.reserve(options.max_contacts);
+  // Grow FCL's contact vector once, here: a sphere around the whole mesh touches every
+  // triangle (up to max_contacts); clear() keeps the capacity for later queries.
+  bool truncated = false;
+  q.gather(q.s->centre, q.s->extent + options.radius + 1e-3, contacts_, truncated);
+  q.candidates.clear();
+  contacts_.clear();
+}
+
+SprQuery::~SprQuery() = default;
+
+void SprQuery::reset() {
+  impl_->have_proxy = false;
+  impl_->proxy_touching = false;
+  impl_->clear_trail();
+}
+
+void SprQuery::continue_from(const SprQuery& previous) {
+  SprQueryImpl& q = *impl_;
+  const SprQueryImpl& p = *previous.impl_;
+  q.have_proxy = p.have_proxy;
+  q.proxy_touching = p.proxy_touching;
+  q.proxy = p.proxy;
+  q.clear_trail();
+  for (int i = 0; i < p.trail_n && i < static_cast<int>(q.trail.size()); ++i) {
+    const int cap = static_cast<int>(p.trail.size());
+    q.push_trail(p.trail[(p.trail_head + cap - p.trail_n + i) % cap], 0.0);
+  }
+}
 
 const ContactResult& SprQuery::query(const Eigen::Vector3d& p, const Eigen::Vector3d& v) {
   ContactResult& r = result_;
   r = ContactResult{};
+  r.proxy = p;
   if (!p.allFinite() || !v.allFinite()) return r;  // no contact from bad numbers
   SprQueryImpl& q = *impl_;
-  const SceneModelImpl& s = scene_.impl();
-  q.object->setTranslation(fcl::Vector3d(p.x(), p.y(), p.z()));
-  q.object->computeAABB();
-  q.result.clear();
-  fcl::collide(s.object.get(), q.object.get(), q.request, q.result);
-  r.contacts = q.result.numContacts();
-  if (r.contacts == 0) return r;
-  if (strategy_ == Strategy::paper_average) {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    double deepest = 0;
-    for (size_t i = 0; i < r.contacts; ++i) {
-      const auto& c = q.result.getContact(i);
-      sum += Eigen::Vector3d(c.normal.x(), c.normal.y(), c.normal.z());
-      deepest = std::max(deepest, -c.penetration_depth);
+  const double rad = options_.radius;
+
+  if (options_.strategy == Strategy::proxy) {
+    if (!q.have_proxy) {
+      // First pose: start the proxy at the tip, pushed out if the tip already overlaps.
+      q.have_proxy = true;
+      q.proxy = p;
+      if (q.gather(p, rad, contacts_, r.truncated) > 0) {
+        const Nearest n = q.nearest(p);
+        const Eigen::Vector3d dvec = p - n.point;
+        const bool inside = dvec.dot(q.pseudonormal(n)) < 0;
+        const Eigen::Vector3d u = n.distance > 1e-12 ? Eigen::Vector3d((inside ? -1.0 : 1.0) * dvec / n.distance)
+                                                     : Eigen::Vector3d(q.pseudonormal(n).normalized());
+        q.proxy = n.point + (rad + 1e-7) * u;
+      }
     }
-    if (sum.norm() < 1e-12) return r;
-    r.normal = sum.normalized();
-    r.depth = deepest;
-    r.in_contact = deepest > 0;
-  } else {
-    // The nearest point over every touched triangle, and its feature's pseudonormal.
-    double best = INFINITY;
-    Eigen::Vector3d best_point = Eigen::Vector3d::Zero(), best_pseudo = Eigen::Vector3d::Zero();
-    for (size_t i = 0; i < r.contacts; ++i) {
-      const int t = q.result.getContact(i).b1;
-      if (t < 0 || static_cast<size_t>(t) >= s.mesh.triangles.size()) continue;
-      const Eigen::Vector3i& f = s.mesh.triangles[t];
-      int feature = 6;
-      const Eigen::Vector3d cp = closest_on_triangle(p, s.mesh.vertices[f(0)], s.mesh.vertices[f(1)], s.mesh.vertices[f(2)], feature);
-      const double d = (p - cp).norm();
-      if (d < best) {
-        best = d;
-        best_point = cp;
-        if (feature == 6) best_pseudo = s.face_normal[t];
-        else if (feature < 3) best_pseudo = s.vertex_normal[f(feature)];
-        else {
-          const int i0 = f(feature - 3), i1 = f((feature - 2) % 3);
-          best_pseudo = s.edge_normal.at({std::min(i0, i1), std::max(i0, i1)});
+    const Eigen::Vector3d previous = q.proxy;
+    Eigen::Vector3d x = q.proxy;
+    const double L = (p - x).norm();
+    const int substeps = std::clamp(static_cast<int>(std::ceil(L / (4 * rad))), 1, 8);
+    size_t found = 0;
+    for (int k = 0; k < substeps; ++k) {
+      Eigen::Vector3d goal = x + (p - x) / (substeps - k);
+      const double reach = (goal - x).norm();
+      found = q.gather(x, rad + reach + 1e-4, contacts_, r.truncated);
+      if (found == 0) {
+        x = goal;
+        continue;
+      }
+      Eigen::Vector3d planes[3];
+      int n_planes = 0;
+      for (int pass = 0; pass < 4; ++pass) {
+        const Eigen::Vector3d d = goal - x;
+        const double len = d.norm();
+        if (len < 1e-12) break;
+        Eigen::Vector3d touch;
+        const double t = q.sweep(x, d, rad, touch);
+        if (t > 1) {
+          x = goal;
+          break;
+        }
+        x += std::max(0.0, t - 1e-7 / len) * d;  // stop just short of the surface
+        if (n_planes == 3) {
+          goal = x;
+          break;
+        }
+        const Eigen::Vector3d dn = x - touch;
+        const Eigen::Vector3d n = dn.norm() > 1e-12 ? Eigen::Vector3d(dn.normalized()) : Eigen::Vector3d(d.normalized() * -1.0);
+        planes[n_planes++] = n;
+        // Slide: the goal projected on the constraint planes (Zilles & Salisbury).
+        const auto onto = [&](const Eigen::Vector3d& g, const Eigen::Vector3d& m) {
+          const double s = (g - x).dot(m);
+          return s < 0 ? Eigen::Vector3d(g - s * m) : g;
+        };
+        if (n_planes == 1) {
+          goal = onto(goal, planes[0]);
+        } else if (n_planes == 2) {
+          const Eigen::Vector3d g2 = onto(goal, planes[1]);
+          if ((g2 - x).dot(planes[0]) >= -1e-12) {
+            goal = g2;
+          } else {
+            const Eigen::Vector3d line = planes[0].cross(planes[1]);
+            goal = line.norm() > 1e-9 ? Eigen::Vector3d(x + (goal - x).dot(line.normalized()) * line.normalized()) : g2;
+          }
+        } else {
+          goal = x;  // three constraints: a corner, stay
         }
       }
     }
-    if (!std::isfinite(best)) return r;
-    const Eigen::Vector3d d = p - best_point;
-    const bool inside = d.dot(best_pseudo) < 0;
-    r.normal = best > 1e-12 ? Eigen::Vector3d((inside ? -1.0 : 1.0) * d / best) : best_pseudo.normalized();
-    r.depth = inside ? radius_ + best : radius_ - best;
-    r.surface_point = best_point;
-    r.in_contact = r.depth > 0;
+    // Contact at the proxy: the nearest surface point of the last gathered candidates.
+    q.gather(x, rad + 2e-4, contacts_, r.truncated);
+    r.contacts = contacts_.size();
+    Nearest n = q.nearest(x);
+    q.proxy = x;
+    if (n.triangle < 0 || n.distance > rad + 1e-5) {
+      q.proxy_touching = false;
+      r.proxy = x;
+      return r;
+    }
+    Eigen::Vector3d n_geom = (x - n.point) / std::max(n.distance, 1e-12);
+    if (options_.friction > 0 && q.proxy_touching) {
+      // Stick while the tip is inside the friction cone around the previous proxy.
+      const double depth_n = (x - p).dot(n_geom);
+      Eigen::Vector3d w = previous - x;
+      w -= w.dot(n_geom) * n_geom;
+      const double limit = options_.friction * std::max(depth_n, 0.0);
+      const double wn = w.norm();
+      if (wn > 1e-12) {
+        x += wn <= limit ? w : Eigen::Vector3d(w * (limit / wn));
+        q.proxy = x;
+        n = q.nearest(x);
+        n_geom = (x - n.point) / std::max(n.distance, 1e-12);
+      }
+    }
+    const Eigen::Vector3d normal = options_.force_shading ? q.shaded(n, n_geom) : n_geom;
+    const double depth = (x - p).dot(normal);
+    // With friction the proxy lags the tip along the surface: that offset is the friction
+    // force's deflection, added to Algorithm 1's normal one below.
+    q.tangential = options_.friction > 0 ? Eigen::Vector3d((x - p) - (x - p).dot(n_geom) * n_geom)
+                                         : Eigen::Vector3d::Zero();
+    q.proxy_touching = true;
+    r.proxy = x;
+    r.surface_point = n.point;
+    if (depth > 0) {
+      r.in_contact = true;
+      r.normal = normal;
+      r.depth = depth;
+    }
+  } else {
+    r.contacts = q.gather(p, rad, contacts_, r.truncated);
+    if (r.contacts == 0) {
+      q.clear_trail();
+      return r;
+    }
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    double deepest = 0;
+    for (const RawContact& c : contacts_) {
+      sum += c.normal;
+      deepest = std::max(deepest, c.depth);
+    }
+    const Eigen::Vector3d n_avg = sum.norm() > 1e-12 ? Eigen::Vector3d(sum.normalized()) : Eigen::Vector3d::Zero();
+    if (options_.strategy == Strategy::paper_average) {
+      if (n_avg.isZero()) return r;
+      r.normal = n_avg;
+      r.depth = deepest;
+      r.in_contact = deepest > 0;
+      r.surface_point = p - (rad - deepest) * n_avg;
+    } else {
+      const Nearest n = q.nearest(p);
+      if (n.triangle < 0) return r;
+      const Eigen::Vector3d dvec = p - n.point;
+      const bool inside = dvec.dot(q.pseudonormal(n)) < 0;
+      if (options_.strategy == Strategy::nearest) {
+        r.normal = n.distance > 1e-12 ? Eigen::Vector3d((inside ? -1.0 : 1.0) * dvec / n.distance)
+                                      : Eigen::Vector3d(q.pseudonormal(n).normalized());
+        r.depth = inside ? rad + n.distance : rad - n.distance;
+      } else {  // paper_plane
+        q.push_trail(n.point, options_.plane_spacing);
+        Eigen::Vector3d normal = n_avg;
+        if (q.trail_n >= 2) {
+          Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+          for (int i = 0; i < q.trail_n; ++i) mean += q.trail[i];
+          mean /= q.trail_n;
+          Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+          for (int i = 0; i < q.trail_n; ++i) cov += (q.trail[i] - mean) * (q.trail[i] - mean).transpose();
+          cov /= q.trail_n;
+          const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+          const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
+          const double s2 = options_.plane_spacing * options_.plane_spacing;
+          if (lambda(2) >= s2 / 4 && !n_avg.isZero()) {
+            if (q.trail_n >= 3 && lambda(1) >= 0.04 * lambda(2)) {
+              normal = eig.eigenvectors().col(0);  // the grown plane's normal
+            } else {
+              const Eigen::Vector3d t = eig.eigenvectors().col(2);  // a line so far: n ⟂ the contact's velocity
+              const Eigen::Vector3d m = n_avg - n_avg.dot(t) * t;
+              if (m.norm() > 1e-9) normal = m.normalized();
+            }
+          }
+        }
+        if (normal.isZero()) return r;
+        if (normal.dot(n_avg) < 0) normal = -normal;  // eq. (20): the side the SPR centre is on
+        r.normal = normal;
+        r.depth = rad - normal.dot(p - n.point);
+      }
+      r.surface_point = n.point;
+      r.in_contact = r.depth > 0;
+      if (!r.in_contact) q.clear_trail();
+    }
   }
   if (r.in_contact) {
     r.deflection = r.depth * r.normal;
     r.velocity = r.normal.dot(v) * r.normal;
+    if (options_.strategy != Strategy::proxy) r.proxy = p + r.deflection;
+    else r.deflection += q.tangential;
+  } else {
+    r.normal.setZero();
+    r.depth = 0;
   }
   return r;
 }

@@ -1,5 +1,7 @@
 #include <palpate/spr_collision.hpp>
 
+#include "alloc_counter.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -122,4 +124,181 @@ TEST(SprCollision, BadMeshesAreErrorsOrRepaired) {
   EXPECT_THROW(parse_strategy("proxyy"), std::invalid_argument);
   SprQuery q(repaired, 0.015, Strategy::nearest);
   EXPECT_FALSE(q.query(Vector3d(NAN, 0, 0), Vector3d::Zero()).in_contact);
+}
+
+namespace {
+/// An axis-aligned cube of half-size h centred at c, outward triangles (sharp 90° edges).
+TriangleMesh cube(double h, const Vector3d& c = Vector3d::Zero()) {
+  TriangleMesh m;
+  for (int i = 0; i < 8; ++i) m.vertices.push_back(c + h * Vector3d(i & 1 ? 1 : -1, i & 2 ? 1 : -1, i & 4 ? 1 : -1));
+  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& f : q) {
+    m.triangles.emplace_back(f[0], f[1], f[2]);
+    m.triangles.emplace_back(f[0], f[2], f[3]);
+  }
+  return m;
+}
+SprOptions proxy_options(bool shading = true, double friction = 0) {
+  SprOptions o;
+  o.radius = 0.015;
+  o.strategy = Strategy::proxy;
+  o.force_shading = shading;
+  o.friction = friction;
+  return o;
+}
+/// Moves the tip in straight steps of at most `step` m from its last position to `to`.
+const ContactResult* move(SprQuery& q, Vector3d& at, const Vector3d& to, double step = 0.0005) {
+  const int n = std::max(1, static_cast<int>(std::ceil((to - at).norm() / step)));
+  const Vector3d from = at;
+  const ContactResult* r = nullptr;
+  for (int k = 1; k <= n; ++k) r = &q.query(from + (to - from) * k / n, Vector3d::Zero());
+  at = to;
+  return r;
+}
+}  // namespace
+
+TEST(SprProxy, PressedDeeperThanTheRadiusTheProxyStaysOnTheSurface) {
+  const SceneModel scene(plane(0.1, 0.005));
+  SprQuery proxy(scene, proxy_options());
+  SprQuery nearest(scene, 0.015, Strategy::nearest);
+  Vector3d at(0.0012, -0.0031, 0.03);
+  proxy.query(at, Vector3d::Zero());
+  const ContactResult& r = *move(proxy, at, Vector3d(0.0012, -0.0031, -0.020));  // centre 20 mm below the surface
+  ASSERT_TRUE(r.in_contact);
+  EXPECT_NEAR(r.depth, 0.035, 1e-6);
+  EXPECT_LT(angle_deg(r.normal, Vector3d::UnitZ()), 1e-6);
+  EXPECT_NEAR(r.proxy.z(), 0.015, 1e-6) << "the proxy sphere rests on the surface";
+  EXPECT_NEAR(r.proxy.x(), 0.0012, 1e-6);
+  EXPECT_FALSE(nearest.query(at, Vector3d::Zero()).in_contact) << "FCL sees nothing once the centre is deeper than r";
+  // Back out: contact ends, the proxy follows the tip again.
+  const ContactResult& free = *move(proxy, at, Vector3d(0, 0, 0.03));
+  EXPECT_FALSE(free.in_contact);
+  EXPECT_LT((free.proxy - at).norm(), 1e-9);
+}
+
+TEST(SprProxy, ATipDrivenThroughAThinPlateNeverPopsThrough) {
+  const SceneModel scene(plane(0.05, 0.005));  // an open sheet, no inside
+  SprQuery proxy(scene, proxy_options());
+  Vector3d at(0.002, 0.001, 0.02);
+  proxy.query(at, Vector3d::Zero());
+  const ContactResult& r = *move(proxy, at, Vector3d(0.002, 0.001, -0.06), 0.002);
+  ASSERT_TRUE(r.in_contact);
+  EXPECT_NEAR(r.depth, 0.075, 1e-6);
+  EXPECT_GT(r.normal.z(), 0.999);
+}
+
+TEST(SprProxy, SlidingOnAFacetedSphereIsSmoothAndShadingFollowsTheAnalyticNormal) {
+  const double R = 0.05, depth = 0.004;
+  const SceneModel scene(sphere(R, 48, 24));  // edges ≈ 6.5 mm
+  for (bool shading : {false, true}) {
+    SprQuery q(scene, proxy_options(shading));
+    Vector3d at(R + 0.03, 0, 0);
+    q.query(at, Vector3d::Zero());
+    Vector3d last = Vector3d::Zero();
+    double worst_error = 0, worst_step = 0;
+    // Press in, then slide half around the equator at 50 mm/s, one query per ms.
+    move(q, at, Vector3d(R + 0.015 - depth, 0, 0));
+    const double w = 0.05 / (R + 0.015 - depth);  // rad/s
+    for (int k = 0; k < static_cast<int>(M_PI / w / 1e-3); ++k) {
+      const double a = w * k * 1e-3;
+      const Vector3d dir(std::cos(a), std::sin(a), 0.05 * std::sin(3 * a));
+      const ContactResult& r = q.query((R + 0.015 - depth) * dir.normalized(), Vector3d::Zero());
+      ASSERT_TRUE(r.in_contact) << k;
+      worst_error = std::max(worst_error, angle_deg(r.normal, dir));
+      if (k > 0) worst_step = std::max(worst_step, angle_deg(r.normal, last));
+      last = r.normal;
+    }
+    std::printf("proxy on a 6.5 mm-faceted sphere, shading %s: max direction error %.2f°, max change per 1 ms %.3f°\n",
+                shading ? "on" : "off", worst_error, worst_step);
+    EXPECT_LT(worst_step, 1.0);
+    EXPECT_LT(worst_error, shading ? 1.0 : 6.0);
+  }
+}
+
+TEST(SprProxy, EdgesAreRoundedByTheSphere) {
+  const SceneModel scene(cube(0.02));
+  SprQuery q(scene, proxy_options());
+  // Press onto the top face, then slide across the +x edge and down the side face.
+  Vector3d at(0, 0, 0.05);
+  q.query(at, Vector3d::Zero());
+  move(q, at, Vector3d(0, 0, 0.034));
+  move(q, at, Vector3d(0.02, 0, 0.034));  // 1 mm deep, right above the edge
+  Vector3d last = q.query(at, Vector3d::Zero()).normal;
+  EXPECT_LT(angle_deg(last, Vector3d::UnitZ()), 1e-6);
+  double worst_step = 0;
+  for (int k = 1; k <= 400; ++k) {  // a quarter circle around the edge at 14 mm from it
+    const double a = M_PI / 2 * k / 400;
+    const Vector3d tip = Vector3d(0.02, 0, 0.02) + 0.014 * Vector3d(std::sin(a), 0, std::cos(a));
+    const ContactResult& r = q.query(tip, Vector3d::Zero());
+    ASSERT_TRUE(r.in_contact) << k;
+    EXPECT_NEAR(r.depth, 0.001, 1e-5) << "constant depth around the rounded edge";
+    worst_step = std::max(worst_step, angle_deg(r.normal, last));
+    last = r.normal;
+  }
+  EXPECT_LT(angle_deg(last, Vector3d::UnitX()), 0.1);
+  EXPECT_LT(worst_step, 0.5) << "the normal turns continuously, no jump at the edge";
+}
+
+TEST(SprProxy, FrictionHoldsTheProxyInsideTheConeThenSlips) {
+  const SceneModel scene(plane(0.1, 0.005));
+  SprQuery q(scene, proxy_options(true, 0.5));
+  Vector3d at(0, 0, 0.03);
+  q.query(at, Vector3d::Zero());
+  move(q, at, Vector3d(0, 0, 0.011));  // 4 mm deep
+  const ContactResult& stick = *move(q, at, Vector3d(0.001, 0, 0.011), 0.0002);
+  ASSERT_TRUE(stick.in_contact);
+  EXPECT_NEAR(stick.proxy.x(), 0.0, 1e-6) << "sticks: 1 mm < μ·4 mm";
+  EXPECT_NEAR(stick.deflection.x(), -0.001, 1e-6) << "the friction force pulls back";
+  EXPECT_NEAR(stick.deflection.z(), 0.004, 1e-6);
+  const ContactResult& slip = *move(q, at, Vector3d(0.010, 0, 0.011), 0.0002);
+  EXPECT_NEAR(slip.deflection.x(), -0.002, 1e-5) << "slips on the cone: μ·depth";
+  EXPECT_NEAR(slip.proxy.x(), 0.008, 1e-5);
+}
+
+TEST(SprPaperPlane, AGrownPlaneRecoversTheFlatNormalThatTheAverageTilts) {
+  const SceneModel scene(plane(0.1, 0.005));
+  SprOptions o;
+  o.strategy = Strategy::paper_plane;
+  SprQuery q(scene, o);
+  SprQuery avg(scene, 0.015, Strategy::paper_average);
+  double worst_plane = 0, worst_avg = 0;
+  for (int k = 0; k < 400; ++k) {  // circles of 3 mm at 4 mm depth
+    const double a = 2 * M_PI * k / 200;
+    const Vector3d tip(0.0012 + 0.003 * std::cos(a), -0.0031 + 0.003 * std::sin(a), 0.011);
+    const ContactResult& r = q.query(tip, Vector3d::Zero());
+    ASSERT_TRUE(r.in_contact);
+    if (k >= 50) worst_plane = std::max(worst_plane, angle_deg(r.normal, Vector3d::UnitZ()));
+    worst_avg = std::max(worst_avg, angle_deg(avg.query(tip, Vector3d::Zero()).normal, Vector3d::UnitZ()));
+    if (k >= 50) {
+      EXPECT_NEAR(r.depth, 0.004, 1e-6);
+    }
+  }
+  std::printf("flat 5 mm grid, sliding: paper_plane max tilt %.4f°, paper_average %.2f°\n", worst_plane, worst_avg);
+  EXPECT_LT(worst_plane, 0.01);
+  EXPECT_GT(worst_avg, 1.0);
+}
+
+TEST(SprQueryAllocation, NoStrategyAllocatesPerQueryOnceConstructed) {
+  const SceneModel scene(sphere(0.05, 96, 48));
+  for (Strategy s : {Strategy::paper_average, Strategy::paper_plane, Strategy::nearest, Strategy::proxy}) {
+    SprOptions o;
+    o.strategy = s;
+    o.friction = s == Strategy::proxy ? 0.3 : 0.0;
+    SprQuery q(scene, o);
+    size_t allocations = 0, contacts = 0;
+    {
+      palpate::test::CountAllocations counter;
+      for (int k = 0; k < 2000; ++k) {
+        const double a = 0.002 * k;
+        const Vector3d tip = (0.05 + 0.015 - 0.004 * (k % 7) / 6.0) * Vector3d(std::cos(a), std::sin(a), 0.1);
+        contacts += q.query(tip, Vector3d(0.01, 0, 0)).contacts;
+      }
+      // A big jump and deep press too (many more contacts, the proxy's substeps).
+      contacts += q.query(Vector3d(0, 0, 0.03), Vector3d::Zero()).contacts;
+      contacts += q.query(Vector3d(0, 0, 0.09), Vector3d::Zero()).contacts;
+      allocations = counter.count();
+    }
+    EXPECT_EQ(allocations, 0u) << to_string(s);
+    EXPECT_GT(contacts, 2000u) << to_string(s) << ": the queries touched the mesh";
+  }
 }

@@ -1,0 +1,362 @@
+// palpate::Collision — the SPR at the PSM tool tip against the scene, one ContactState per
+// PSM pose (paper section 3, Algorithm 1).
+//
+//   input   psm_cp      /PSM1/measured_cp     geometry_msgs/PoseStamped X_ST (profile "loop"), callback
+//   input   psm_cv      /PSM1/measured_cv     geometry_msgs/TwistStamped (profile "loop"), latest value
+//   input   scene_mesh  /palpate/scene_mesh   palpate_msgs/SceneMesh (profile "scene"), callback:
+//                       adds or replaces the mesh with that id (an empty mesh removes it)
+//   output  contact     /palpate/contact      palpate_msgs/ContactState (profile "loop"), stamp =
+//                       the PSM pose's stamp, frame PSM1_base
+//   output  scene       /palpate/scene        palpate_msgs/SceneMesh (profile "scene"): every part
+//                       of the scene as loaded, for monitors and recorders
+//   rate    event-driven: one query per PSM pose, on the receive thread
+//   params  scene (file, relative to the repository; "" = meshes from topics only), radius [m],
+//           strategy, force_shading, friction [-], crease_deg [deg], max_contacts,
+//           publish_contacts, psm
+//
+// Threads: the pose callback is the loop path — it queries the current scene and publishes,
+// without allocating or locking. New meshes arrive on another callback, which only copies
+// them to the builder thread; the builder validates, builds the BVH and the query buffers,
+// and hands the finished scene over through an atomic pointer. The loop picks it up at its
+// next pose (the proxy carries over) and hands the old one back for the builder to free.
+#include <palpate/component.hpp>
+#include <palpate/msgs.hpp>
+#include <palpate/scene_io.hpp>
+#include <palpate/spr_collision.hpp>
+#include <palpate/stamp.hpp>
+#include <palpate/latency_window.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <thread>
+
+namespace palpate {
+
+class CollisionComponent : public Component {
+ public:
+  explicit CollisionComponent(const ComponentContext& c) : Component(c) {}
+  ~CollisionComponent() override {
+    pose_sub_.reset();  // no callback may run into what follows
+    mesh_sub_.reset();
+    stop_builder();
+    delete current_;
+    delete ready_.exchange(nullptr);
+    delete retired_.exchange(nullptr);
+  }
+
+ protected:
+  using PoseStamped = geometry_msgs::msg::dds_::PoseStamped_;
+  using TwistStamped = geometry_msgs::msg::dds_::TwistStamped_;
+  using ContactState = palpate_msgs::msg::dds_::ContactState_;
+  using SceneMesh = palpate_msgs::msg::dds_::SceneMesh_;
+
+  struct Scene {
+    std::unique_ptr<collision::SceneModel> model;
+    std::unique_ptr<collision::SprQuery> query;
+    size_t triangles = 0;
+  };
+
+  void on_configure() override {
+    const std::string scene = params().declare_string(
+        "scene", "config/scenes/default.yaml", "scene file placing meshes in the PSM base frame (\"\" = none)");
+    options_.radius = params().declare("radius", 0.015, "m", 0.001, 0.1, "SPR radius (paper: 15 mm)");
+    options_.strategy = collision::parse_strategy(params().declare_string(
+        "strategy", "proxy", "contact strategy", {"paper_average", "paper_plane", "nearest", "proxy"}));
+    options_.force_shading = params().declare_bool("force_shading", true, "proxy: interpolated normals on smooth parts");
+    options_.friction = params().declare("friction", 0.0, "", 0, 2, "proxy: Coulomb friction coefficient");
+    crease_deg_ = params().declare("crease_deg", 30, "deg", 0, 180, "faces meeting at more than this are a sharp edge");
+    options_.max_contacts = params().declare_int("max_contacts", 4096, "", 1, 1 << 20, "FCL contacts kept per query");
+    const int publish = params().declare_int("publish_contacts", 16, "", 0, 1024, "raw contacts copied into ContactState");
+    psm_ = params().declare_string("psm", "PSM1", "CRTK namespace of the slave arm");
+
+    contact_pub_ = make_publisher<ContactState>("contact", "/palpate/contact", "loop");
+    scene_pub_ = make_publisher<SceneMesh>("scene", "/palpate/scene", "scene");
+    cv_sub_ = make_subscription<TwistStamped>("psm_cv", "/" + psm_ + "/measured_cv", "loop");
+
+    msg_.header().frame_id(psm_ + "_base");
+    msg_.strategy(collision::to_string(options_.strategy));
+    msg_.spr_radius(options_.radius);
+    msg_.contacts().reserve(publish);
+    publish_contacts_ = static_cast<size_t>(publish);
+
+    if (!scene.empty()) {
+      const std::string root = PALPATE_SOURCE_DIR;
+      try {
+        parts_ = collision::load_scene_file(scene[0] == '/' ? scene : root + "/" + scene, root);
+      } catch (const collision::MeshError& e) {
+        throw ParameterError(context().name + ": scene: " + e.what());
+      }
+      current_ = build(parts_).release();
+    }
+    builder_ = std::thread([this] { run_builder(); });
+    mesh_sub_ = make_subscription<SceneMesh>("scene_mesh", "/palpate/scene_mesh", "scene",
+                                             [this](const SceneMesh& m, const dds::SampleInfo&) { on_mesh(m); });
+    pose_sub_ = make_subscription<PoseStamped>("psm_cp", "/" + psm_ + "/measured_cp", "loop",
+                                               [this](const PoseStamped& m, const dds::SampleInfo&) { on_pose(m); });
+  }
+
+  void on_activate() override {
+    if (current_) current_->query->reset();
+    std::lock_guard<std::mutex> lock(mutex_);
+    announce_ = true;  // the builder owns parts_
+    wake_.notify_one();
+  }
+
+  void add_figures(ComponentFigures& f) override {
+    f.cycles = queries_.load();
+    latency_.summary(&f.latency_median_s, &f.latency_p99_s);
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::string e = scene_error_;
+    if (rejected_) e += (e.empty() ? "" : "; ") + std::string("rejected ") + std::to_string(rejected_) + " malformed pose(s)";
+    if (truncated_) e += (e.empty() ? "" : "; ") + std::to_string(truncated_) + " truncated contact list(s)";
+    f.last_error = e;
+  }
+
+ private:
+  std::unique_ptr<Scene> build(const std::vector<collision::ScenePart>& parts) {
+    auto s = std::make_unique<Scene>();
+    s->model = std::make_unique<collision::SceneModel>(collision::merge(parts), crease_deg_);
+    s->query = std::make_unique<collision::SprQuery>(*s->model, options_);
+    s->triangles = s->model->mesh().triangles.size();
+    if (s->model->report().degenerate_removed)
+      note_error("removed " + std::to_string(s->model->report().degenerate_removed) + " degenerate triangle(s)");
+    return s;
+  }
+
+  void note_error(const std::string& e) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    scene_error_ = e;
+  }
+
+  // ---- loop path: one query per PSM pose, no allocation, no lock -----------------------
+  void on_pose(const PoseStamped& m) {
+    if (state() != LifecycleState::active) return;
+    take_new_scene();
+    const auto& pp = m.pose().position();
+    const Eigen::Vector3d p(pp.x(), pp.y(), pp.z());
+    if (!p.allFinite()) {
+      ++rejected_;
+      return;
+    }
+    Eigen::Vector3d v = Eigen::Vector3d::Zero();
+    const dds::Latest<TwistStamped> cv = cv_sub_->latest();
+    if (cv.sample && cv.age_s() < 0.02) {
+      const auto& l = cv.sample->twist().linear();
+      v = Eigen::Vector3d(l.x(), l.y(), l.z());
+      if (!v.allFinite()) v.setZero();
+    }
+    msg_.header().stamp() = m.header().stamp();
+    set_point(msg_.tool_tip(), p);
+    if (!current_) {
+      clear_contact(p);
+    } else {
+      const collision::ContactResult& r = current_->query->query(p, v);
+      if (r.truncated) ++truncated_;
+      msg_.in_contact(r.in_contact);
+      set_point(msg_.proxy(), r.proxy);
+      set_vector(msg_.normal(), r.normal);
+      set_vector(msg_.deflection(), r.deflection);
+      set_vector(msg_.velocity(), r.velocity);
+      msg_.penetration_depth(r.depth);
+      const auto& raw = current_->query->contacts();
+      const size_t n = std::min(raw.size(), publish_contacts_);
+      msg_.contacts().resize(n);  // within the reserved capacity
+      for (size_t i = 0; i < n; ++i) {
+        auto& c = msg_.contacts()[i];
+        set_point(c.position(), raw[i].position);
+        set_vector(c.normal(), raw[i].normal);
+        c.depth(std::max(0.0, raw[i].depth));
+        c.mesh_index(static_cast<uint32_t>(raw[i].part));
+        c.triangle_id(raw[i].triangle);
+      }
+      msg_.contacts_total(static_cast<uint32_t>(raw.size()));
+    }
+    contact_pub_->publish(msg_);
+    latency_.add((dds::now_ns() - to_ns(m.header().stamp())) * 1e-9);
+    queries_.fetch_add(1, std::memory_order_relaxed);
+  }
+
+  void take_new_scene() {
+    if (retired_.load(std::memory_order_acquire) != nullptr) return;  // builder not done freeing
+    Scene* next = ready_.exchange(nullptr, std::memory_order_acq_rel);
+    if (!next) return;
+    if (current_) next->query->continue_from(*current_->query);
+    retired_.store(current_, std::memory_order_release);
+    current_ = next;
+  }
+
+  void clear_contact(const Eigen::Vector3d& p) {
+    msg_.in_contact(false);
+    set_point(msg_.proxy(), p);
+    set_vector(msg_.normal(), Eigen::Vector3d::Zero());
+    set_vector(msg_.deflection(), Eigen::Vector3d::Zero());
+    set_vector(msg_.velocity(), Eigen::Vector3d::Zero());
+    msg_.penetration_depth(0);
+    msg_.contacts().clear();
+    msg_.contacts_total(0);
+  }
+
+  template <class P>
+  static void set_point(P& out, const Eigen::Vector3d& v) {
+    out.x(v.x());
+    out.y(v.y());
+    out.z(v.z());
+  }
+  template <class V>
+  static void set_vector(V& out, const Eigen::Vector3d& v) {
+    out.x(v.x());
+    out.y(v.y());
+    out.z(v.z());
+  }
+
+  // ---- scene path: off the loop ------------------------------------------------------
+  void on_mesh(const SceneMesh& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    pending_.push_back(m);
+    wake_.notify_one();
+  }
+
+  static collision::ScenePart to_part(const SceneMesh& m) {
+    collision::ScenePart p;
+    p.id = m.id();
+    const auto& o = m.pose().orientation();
+    const auto& t = m.pose().position();
+    const Eigen::Quaterniond q(o.w(), o.x(), o.y(), o.z());
+    if (!q.coeffs().allFinite() || std::abs(q.norm() - 1) > 1e-3)
+      throw collision::MeshError("scene_mesh '" + p.id + "': pose orientation is not a unit quaternion");
+    p.X_SK.linear() = q.normalized().toRotationMatrix();
+    p.X_SK.translation() = Eigen::Vector3d(t.x(), t.y(), t.z());
+    if (!p.X_SK.translation().allFinite()) throw collision::MeshError("scene_mesh '" + p.id + "': pose position is not finite");
+    for (const auto& v : m.mesh().vertices()) p.mesh.vertices.emplace_back(v.x(), v.y(), v.z());
+    for (const auto& tri : m.mesh().triangles()) {
+      const auto& i = tri.vertex_indices();
+      p.mesh.triangles.emplace_back(static_cast<int>(i[0]), static_cast<int>(i[1]), static_cast<int>(i[2]));
+    }
+    return p;
+  }
+
+  void run_builder() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!stop_) {
+      wake_.wait_for(lock, std::chrono::milliseconds(20));
+      delete retired_.exchange(nullptr, std::memory_order_acq_rel);  // the loop is done with it
+      if (announce_ && pending_.empty()) {
+        announce_ = false;
+        lock.unlock();
+        announce_scene();
+        lock.lock();
+        continue;
+      }
+      if (pending_.empty()) continue;
+      announce_ = false;
+      std::deque<SceneMesh> work;
+      work.swap(pending_);
+      lock.unlock();
+      bool changed = false;
+      std::string error;
+      for (const SceneMesh& m : work) {
+        try {
+          if (m.id().empty()) throw collision::MeshError("scene_mesh without an id");
+          auto it = std::find_if(parts_.begin(), parts_.end(), [&](const auto& p) { return p.id == m.id(); });
+          if (m.mesh().triangles().empty()) {  // removal
+            if (it != parts_.end()) parts_.erase(it), changed = true;
+            continue;
+          }
+          const auto rev = revisions_.find(m.id());
+          if (rev != revisions_.end() && m.revision() <= rev->second) continue;  // stale or repeated
+          collision::ScenePart p = to_part(m);
+          collision::TriangleMesh check = p.mesh;
+          collision::validate(check);  // reject before it can replace a good mesh
+          revisions_[m.id()] = m.revision();
+          if (it != parts_.end()) *it = std::move(p);
+          else parts_.push_back(std::move(p));
+          changed = true;
+        } catch (const std::exception& e) {
+          error = std::string("scene_mesh rejected: ") + e.what();
+        }
+      }
+      std::unique_ptr<Scene> built;
+      if (changed && !parts_.empty()) {
+        try {
+          built = build(parts_);
+        } catch (const std::exception& e) {
+          error = std::string("scene rebuild failed: ") + e.what();
+        }
+      }
+      if (!error.empty()) note_error(error);
+      if (built) delete ready_.exchange(built.release(), std::memory_order_acq_rel);  // an unconsumed one is stale
+      if (changed) announce_scene();
+      lock.lock();
+    }
+  }
+
+  void announce_scene() {
+    for (const auto& p : parts_) {
+      SceneMesh m;
+      m.header().frame_id(psm_ + "_base");
+      set_time(m.header().stamp(), dds::now_ns());
+      m.id(p.id);
+      const Eigen::Quaterniond q(p.X_SK.linear());
+      set_point(m.pose().position(), p.X_SK.translation());
+      m.pose().orientation().x(q.x());
+      m.pose().orientation().y(q.y());
+      m.pose().orientation().z(q.z());
+      m.pose().orientation().w(q.w());
+      for (const auto& v : p.mesh.vertices) {
+        geometry_msgs::msg::dds_::Point_ pt;
+        set_point(pt, v);
+        m.mesh().vertices().push_back(pt);
+      }
+      for (const auto& f : p.mesh.triangles) {
+        shape_msgs::msg::dds_::MeshTriangle_ t;
+        t.vertex_indices({static_cast<uint32_t>(f(0)), static_cast<uint32_t>(f(1)), static_cast<uint32_t>(f(2))});
+        m.mesh().triangles().push_back(t);
+      }
+      scene_pub_->publish(m);
+    }
+  }
+
+  void stop_builder() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_one();
+    if (builder_.joinable()) builder_.join();
+  }
+
+  collision::SprOptions options_;
+  double crease_deg_ = 30;
+  std::string psm_;
+  size_t publish_contacts_ = 16;
+  // Loop-thread state.
+  Scene* current_ = nullptr;
+  ContactState msg_;
+  uint64_t rejected_ = 0, truncated_ = 0;
+  std::atomic<uint64_t> queries_{0};
+  LatencyWindow latency_;
+  // Hand-over between builder and loop.
+  std::atomic<Scene*> ready_{nullptr}, retired_{nullptr};
+  // Builder state.
+  std::vector<collision::ScenePart> parts_;
+  std::map<std::string, uint32_t> revisions_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<SceneMesh> pending_;
+  std::string scene_error_;
+  bool stop_ = false, announce_ = false;
+  std::thread builder_;
+
+  std::unique_ptr<dds::Publisher<ContactState>> contact_pub_;
+  std::unique_ptr<dds::Publisher<SceneMesh>> scene_pub_;
+  std::unique_ptr<dds::Subscription<TwistStamped>> cv_sub_;
+  std::unique_ptr<dds::Subscription<SceneMesh>> mesh_sub_;
+  std::unique_ptr<dds::Subscription<PoseStamped>> pose_sub_;
+};
+
+}  // namespace palpate
+
+PALPATE_REGISTER_COMPONENT(palpate::CollisionComponent, "palpate::Collision")

@@ -1,0 +1,38 @@
+// Scene meshes from files (assimp: STL, OBJ, PLY, …) and scene files (YAML) placing them.
+// Everything here runs at configuration time or on the scene builder thread, never on the
+// loop: it allocates freely and reports every problem as a MeshError naming the file.
+#pragma once
+
+#include <palpate/spr_collision.hpp>
+
+#include <Eigen/Geometry>
+
+#include <string>
+#include <vector>
+
+namespace palpate::collision {
+
+/// Loads every triangle of every mesh in the file, applying the file's node transforms and
+/// `scale` (file units → m), and welds vertices closer than `weld_tolerance_m` (STL has no
+/// shared vertices; pseudonormals need them). Throws MeshError on a missing, empty or
+/// unreadable file, or one without triangles.
+TriangleMesh load_mesh_file(const std::string& path, double scale = 1.0, double weld_tolerance_m = 1e-7);
+
+/// Merges vertices closer than tolerance (grid hashing; exact for the tolerance cell).
+void weld(TriangleMesh& mesh, double tolerance_m);
+
+struct ScenePart {
+  std::string id;
+  std::string file;              ///< as resolved (empty for parts from topics)
+  Eigen::Isometry3d X_SK = Eigen::Isometry3d::Identity();  ///< mesh frame K in the scene frame S
+  TriangleMesh mesh;             ///< vertices in K (m)
+};
+
+/// Reads a scene file: `meshes: [{id, file, xyz: [3] m, rpy: [3] rad, scale}]`; relative
+/// file paths are resolved against `root`. Throws MeshError naming the file and key.
+std::vector<ScenePart> load_scene_file(const std::string& path, const std::string& root);
+
+/// One mesh in S from all parts (part index = position in `parts`), for one BVH.
+TriangleMesh merge(const std::vector<ScenePart>& parts);
+
+}  // namespace palpate::collision

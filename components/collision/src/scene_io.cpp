@@ -1,0 +1,154 @@
+#include <palpate/scene_io.hpp>
+
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <set>
+#include <unordered_map>
+
+namespace palpate::collision {
+
+namespace {
+void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, double scale, TriangleMesh& out) {
+  const aiMatrix4x4 X = parent * node->mTransformation;
+  for (unsigned k = 0; k < node->mNumMeshes; ++k) {
+    const aiMesh* m = scene->mMeshes[node->mMeshes[k]];
+    const int base = static_cast<int>(out.vertices.size());
+    for (unsigned i = 0; i < m->mNumVertices; ++i) {
+      const aiVector3D v = X * m->mVertices[i];
+      out.vertices.emplace_back(scale * v.x, scale * v.y, scale * v.z);
+    }
+    for (unsigned f = 0; f < m->mNumFaces; ++f) {
+      const aiFace& face = m->mFaces[f];
+      if (face.mNumIndices != 3) continue;  // points and lines (triangulation made the rest triangles)
+      out.triangles.emplace_back(base + static_cast<int>(face.mIndices[0]), base + static_cast<int>(face.mIndices[1]),
+                                 base + static_cast<int>(face.mIndices[2]));
+    }
+  }
+  for (unsigned c = 0; c < node->mNumChildren; ++c) collect(scene, node->mChildren[c], X, scale, out);
+}
+}  // namespace
+
+void weld(TriangleMesh& m, double tol) {
+  if (!(tol > 0)) return;
+  struct Key {
+    long long x, y, z;
+    bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
+  };
+  struct Hash {
+    size_t operator()(const Key& k) const {
+      return std::hash<long long>()(k.x * 73856093LL ^ k.y * 19349663LL ^ k.z * 83492791LL);
+    }
+  };
+  std::unordered_map<Key, int, Hash> index;
+  std::vector<Eigen::Vector3d> kept;
+  std::vector<int> remap(m.vertices.size());
+  for (size_t i = 0; i < m.vertices.size(); ++i) {
+    const Eigen::Vector3d& v = m.vertices[i];
+    if (!v.allFinite()) {  // keep it: validate() names it
+      remap[i] = static_cast<int>(kept.size());
+      kept.push_back(v);
+      continue;
+    }
+    const Key k{std::llround(v.x() / tol), std::llround(v.y() / tol), std::llround(v.z() / tol)};
+    auto [it, inserted] = index.try_emplace(k, static_cast<int>(kept.size()));
+    if (inserted) kept.push_back(v);
+    remap[i] = it->second;
+  }
+  for (auto& f : m.triangles)
+    for (int c = 0; c < 3; ++c)
+      if (f(c) >= 0 && static_cast<size_t>(f(c)) < remap.size()) f(c) = remap[f(c)];
+  m.vertices.swap(kept);
+}
+
+TriangleMesh load_mesh_file(const std::string& path, double scale, double weld_tolerance_m) {
+  if (!(scale > 0) || !std::isfinite(scale)) throw MeshError(path + ": scale must be > 0");
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw MeshError(path + ": no such mesh file");
+  if (std::filesystem::file_size(path, ec) == 0) throw MeshError(path + ": empty mesh file");
+  Assimp::Importer importer;
+  // No vertex joining by assimp: it compares normals too, so STL facets would stay apart.
+  const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
+  if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
+    throw MeshError(path + ": cannot read mesh (" + importer.GetErrorString() + ")");
+  TriangleMesh mesh;
+  collect(scene, scene->mRootNode, aiMatrix4x4(), scale, mesh);
+  if (mesh.triangles.empty()) throw MeshError(path + ": no triangles in the file");
+  weld(mesh, weld_tolerance_m);
+  return mesh;
+}
+
+std::vector<ScenePart> load_scene_file(const std::string& path, const std::string& root) {
+  YAML::Node doc;
+  try {
+    doc = YAML::LoadFile(path);
+  } catch (const std::exception& e) {
+    throw MeshError(path + ": cannot read scene file (" + e.what() + ")");
+  }
+  const auto fail = [&](const std::string& what) { throw MeshError(path + ": " + what); };
+  if (!doc.IsMap()) fail("expected a map with key 'meshes'");
+  for (const auto& kv : doc)
+    if (kv.first.as<std::string>() != "meshes") fail("unknown key '" + kv.first.as<std::string>() + "'");
+  const YAML::Node list = doc["meshes"];
+  if (!list || !list.IsSequence()) fail("'meshes' must be a list");
+  std::vector<ScenePart> parts;
+  std::set<std::string> ids;
+  for (size_t i = 0; i < list.size(); ++i) {
+    const YAML::Node e = list[i];
+    const std::string where = "meshes[" + std::to_string(i) + "]";
+    if (!e.IsMap()) fail(where + " must be a map");
+    for (const auto& kv : e) {
+      const std::string k = kv.first.as<std::string>();
+      if (k != "id" && k != "file" && k != "xyz" && k != "rpy" && k != "scale")
+        fail(where + ": unknown key '" + k + "' (expected id, file, xyz, rpy, scale)");
+    }
+    ScenePart p;
+    try {
+      if (!e["id"] || !e["file"]) fail(where + " needs 'id' and 'file'");
+      p.id = e["id"].as<std::string>();
+      const std::string file = e["file"].as<std::string>();
+      const auto vec3 = [&](const char* key) {
+        Eigen::Vector3d v = Eigen::Vector3d::Zero();
+        if (!e[key]) return v;
+        if (!e[key].IsSequence() || e[key].size() != 3) fail(where + "." + key + " must be a list of 3 numbers");
+        for (int k = 0; k < 3; ++k) v(k) = e[key][k].as<double>();
+        if (!v.allFinite()) fail(where + "." + key + " is not finite");
+        return v;
+      };
+      const Eigen::Vector3d xyz = vec3("xyz"), rpy = vec3("rpy");
+      const double scale = e["scale"] ? e["scale"].as<double>() : 1.0;
+      p.file = std::filesystem::path(file).is_absolute() ? file : (std::filesystem::path(root) / file).string();
+      p.X_SK.translation() = xyz;
+      p.X_SK.linear() = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
+                         Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+                         Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+                            .toRotationMatrix();
+      if (!ids.insert(p.id).second) fail(where + ": duplicate id '" + p.id + "'");
+      p.mesh = load_mesh_file(p.file, scale);
+    } catch (const YAML::Exception& ex) {
+      fail(where + ": " + ex.what());
+    }
+    parts.push_back(std::move(p));
+  }
+  if (parts.empty()) fail("'meshes' is empty");
+  return parts;
+}
+
+TriangleMesh merge(const std::vector<ScenePart>& parts) {
+  TriangleMesh out;
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const int base = static_cast<int>(out.vertices.size());
+    for (const auto& v : parts[i].mesh.vertices) out.vertices.push_back(parts[i].X_SK * v);
+    for (const auto& f : parts[i].mesh.triangles) {
+      out.triangles.emplace_back(f + Eigen::Vector3i::Constant(base));
+      out.part.push_back(static_cast<int>(i));
+    }
+  }
+  return out;
+}
+
+}  // namespace palpate::collision

@@ -7,6 +7,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <set>
 #include <unordered_map>
 
@@ -30,6 +32,76 @@ void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
     }
   }
   for (unsigned c = 0; c < node->mNumChildren; ++c) collect(scene, node->mChildren[c], X, scale, out);
+}
+
+/// assimp 5.2's PLY reader loops forever on a header without end_header or on a body shorter
+/// than the header declares (found with the tests); check both before handing it a file.
+void check_ply(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) return;  // not PLY: assimp decides
+  std::string format;
+  std::vector<std::pair<std::string, long long>> elements;
+  std::vector<int> stride;  // bytes per element of fixed size (binary), -1 with lists
+  std::vector<int> list_bytes;  // for a list: count type size + item size
+  bool ended = false;
+  const auto type_size = [](const std::string& t) {
+    if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+    if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+    if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
+    if (t == "double" || t == "float64") return 8;
+    return 0;
+  };
+  for (int n = 0; n < 10000 && std::getline(in, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream ls(line);
+    std::string key;
+    ls >> key;
+    if (key == "format") ls >> format;
+    else if (key == "element") {
+      std::string name;
+      long long count = -1;
+      ls >> name >> count;
+      if (count < 0) throw MeshError(path + ": PLY element '" + name + "' without a count");
+      elements.emplace_back(name, count);
+      stride.push_back(0);
+      list_bytes.push_back(0);
+    } else if (key == "property" && !elements.empty()) {
+      std::string type;
+      ls >> type;
+      if (type == "list") {
+        std::string count_type, item_type;
+        ls >> count_type >> item_type;
+        stride.back() = -1;
+        list_bytes.back() += type_size(count_type) + 3 * type_size(item_type);  // triangles at least
+      } else if (stride.back() >= 0) {
+        stride.back() += type_size(type);
+      }
+    } else if (key == "end_header") {
+      ended = true;
+      break;
+    }
+  }
+  if (!ended) throw MeshError(path + ": PLY header has no end_header");
+  const std::streampos body = in.tellg();
+  in.seekg(0, std::ios::end);
+  const long long remaining = static_cast<long long>(in.tellg() - body);
+  long long needed = 0;
+  if (format == "ascii") {
+    in.seekg(body);
+    long long lines = 0;
+    for (std::string l; std::getline(in, l);)
+      if (l.find_first_not_of(" \t\r") != std::string::npos) ++lines;
+    for (const auto& e : elements) needed += e.second;
+    if (lines < needed)
+      throw MeshError(path + ": PLY body has " + std::to_string(lines) + " lines, the header declares " + std::to_string(needed));
+    return;
+  }
+  for (size_t i = 0; i < elements.size(); ++i)
+    needed += elements[i].second * (stride[i] >= 0 ? stride[i] : list_bytes[i]);
+  if (remaining < needed)
+    throw MeshError(path + ": PLY body is " + std::to_string(remaining) + " bytes, the header needs at least " +
+                    std::to_string(needed));
 }
 }  // namespace
 
@@ -70,6 +142,7 @@ TriangleMesh load_mesh_file(const std::string& path, double scale, double weld_t
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw MeshError(path + ": no such mesh file");
   if (std::filesystem::file_size(path, ec) == 0) throw MeshError(path + ": empty mesh file");
+  check_ply(path);
   Assimp::Importer importer;
   // No vertex joining by assimp: it compares normals too, so STL facets would stay apart.
   const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_ValidateDataStructure);

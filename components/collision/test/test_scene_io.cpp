@@ -82,7 +82,19 @@ TEST(SceneIo, BadMeshFilesAreNamedErrors) {
   const std::string empty = write_temp("empty.stl", "");
   expect_mesh_error([&] { load_mesh_file(empty); }, "empty.stl: empty mesh file");
   const std::string garbage = write_temp("garbage.ply", "ply\nformat ascii 1.0\nelement vertex 3\nthis is not a ply file\n");
-  expect_mesh_error([&] { load_mesh_file(garbage); }, "garbage.ply");
+  expect_mesh_error([&] { load_mesh_file(garbage); }, "garbage.ply: PLY header has no end_header");
+  const std::string truncated = write_temp("truncated.ply",
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n");
+  expect_mesh_error([&] { load_mesh_file(truncated); }, "truncated.ply: PLY body has 2 lines, the header declares 4");
+  const std::string short_binary = write_temp("short.ply",
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n0123456789");
+  expect_mesh_error([&] { load_mesh_file(short_binary); }, "short.ply: PLY body is 10 bytes");
+  std::string stl(80, ' ');
+  stl += std::string("\x64\x00\x00\x00", 4) + "short";  // claims 100 facets, holds 5 bytes
+  const std::string short_stl = write_temp("short.stl", stl);
+  expect_mesh_error([&] { load_mesh_file(short_stl); }, "short.stl");
   const std::string no_faces = write_temp("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
   expect_mesh_error([&] { load_mesh_file(no_faces); }, "points.obj");
   const std::string bad_index = write_temp("bad_index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");

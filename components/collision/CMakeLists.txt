@@ -7,3 +7,9 @@ palpate_add_unit_test(collision.unit test_collision SOURCES test/test_spr_collis
   LIBS palpate_collision_core COUNT_ALLOCATIONS TIMEOUT 300)
 
 palpate_add_component(collision SOURCES collision_component.cpp LIBS palpate_collision_core)
+
+# Contact-strategy benchmark (docs/experiments/contact_strategies.md): fidelity and speed of
+# SprQuery's strategies on meshed analytic surfaces. Not a test: run it by hand.
+add_executable(palpate_contact_bench bench/contact_bench.cpp)
+target_link_libraries(palpate_contact_bench PRIVATE palpate_collision_core)
+install(TARGETS palpate_contact_bench RUNTIME DESTINATION lib/palpate)

@@ -7,13 +7,18 @@
 //   output  servo_cf     /MTMR/body/servo_cf     geometry_msgs/WrenchStamped (mode servo_cf: a real dVRK
 //                                                that compensates gravity itself)
 //   output  use_gravity_compensation /MTMR/use_gravity_compensation std_msgs/Bool (mode servo_cf, once)
+//   output  haptic_wrench /palpate/haptic_wrench geometry_msgs/WrenchStamped: the bounded haptic
+//                                                force F_M in MTMR_base, each cycle (monitoring; profile "loop")
 //   rate    event-driven: one output per measured_js, on the receive thread; allocation-free
 //   params  urdf, gravity_file, arm, mode (servo_jf | servo_cf), K [N/m] ×3, B [N·s/m] ×3,
 //           first_three_joints, max_force [N], max_force_rate [N/s], max_torque [N·m] ×n,
 //           input_deadline_s [s], fade_s [s], fixture (none | plane), plane_point [m] ×3,
 //           plane_normal ×3, R_MS (row-major 3×3: PSM base in MTM base)
 //
-// The output carries the stamp of the arm sample it was computed from.
+// The output carries the stamp of the arm sample it was computed from. The status latency
+// is the whole haptic loop: from the MTM sample a contact was computed from (its stamp has
+// travelled MTM → teleop → PSM → collision) to the effort command that uses it; without
+// contacts (fixture mode) it is this component's own sample-to-command time.
 #include <palpate/component.hpp>
 #include <palpate/gravity_id.hpp>
 #include <palpate/latency_window.hpp>
@@ -91,6 +96,8 @@ class MtmControl : public Component {
       wrench_.header().frame_id(arm + "_tool");
     }
     contact_sub_ = make_subscription<ContactState>("contact", "/palpate/contact", "loop");
+    haptic_pub_ = make_publisher<WrenchStamped>("haptic_wrench", "/palpate/haptic_wrench", "loop");
+    haptic_.header().frame_id(arm + "_base");
     js_sub_ = make_subscription<JointState>("measured_js", "/" + arm + "/measured_js", "loop",
                                             [this](const JointState& js, const dds::SampleInfo& info) { on_state(js, info); });
   }
@@ -138,6 +145,7 @@ class MtmControl : public Component {
     if (!(dt > 0 && dt < 0.1)) dt = 0.001;  // a repeated or wild stamp: assume the nominal period
     last_stamp_ns_ = stamp_ns;
     const Eigen::VectorXd* tau;
+    int64_t contact_stamp_ns = 0;
     if (use_fixture_) {
       tau = &controller_->update_fixture(q_, qd_, wall_, dt);
     } else {
@@ -148,7 +156,8 @@ class MtmControl : public Component {
         in.in_contact = m.in_contact();
         in.deflection_S = Eigen::Vector3d(m.deflection().x(), m.deflection().y(), m.deflection().z());
         in.velocity_S = Eigen::Vector3d(m.velocity().x(), m.velocity().y(), m.velocity().z());
-        in.age_s = (dds::now_ns() - to_ns(m.header().stamp())) * 1e-9;
+        contact_stamp_ns = to_ns(m.header().stamp());
+        in.age_s = (dds::now_ns() - contact_stamp_ns) * 1e-9;
       } else {
         in.age_s = 1e9;  // never heard of a contact: no haptic force
       }
@@ -169,7 +178,17 @@ class MtmControl : public Component {
       wrench_.wrench().force().z(F_H.z());
       cf_pub_->publish(wrench_);
     }
-    latency_.add((dds::now_ns() - stamp_ns) * 1e-9);
+    const Eigen::Vector3d& F = controller_->force_M();
+    haptic_.header().stamp() = js.header().stamp();
+    haptic_.wrench().force().x(F.x());
+    haptic_.wrench().force().y(F.y());
+    haptic_.wrench().force().z(F.z());
+    haptic_pub_->publish(haptic_);
+    const int64_t now = dds::now_ns();
+    // A contact older than the deadline is not part of the loop any more (it fades out).
+    const double loop_s = (now - contact_stamp_ns) * 1e-9;
+    if (contact_stamp_ns > 0 && loop_s < 1.0) latency_.add(loop_s);
+    else if (use_fixture_) latency_.add((now - stamp_ns) * 1e-9);
     cycles_.fetch_add(1, std::memory_order_relaxed);
   }
 
@@ -185,7 +204,8 @@ class MtmControl : public Component {
   std::atomic<uint64_t> cycles_{0};
   LatencyWindow latency_;
   JointState cmd_;
-  WrenchStamped wrench_;
+  WrenchStamped wrench_, haptic_;
+  std::unique_ptr<dds::Publisher<WrenchStamped>> haptic_pub_;
   std::unique_ptr<dds::Publisher<JointState>> jf_pub_;
   std::unique_ptr<dds::Publisher<WrenchStamped>> cf_pub_;
   std::unique_ptr<dds::Publisher<std_msgs::msg::dds_::Bool_>> gc_pub_;

@@ -4,9 +4,9 @@
 meshes:
   - id: organ
     file: scene_meshes/organ_dome.ply
-    xyz: [0.0, 0.0, -0.160]   # dome top at z = -0.140 m
+    xyz: [0.0, 0.0, -0.152]   # dome top at z = -0.132 m: the SPR (r = 15 mm) touches 3.5 mm below the start
     rpy: [0.0, 0.0, 0.0]
   - id: rib
     file: scene_meshes/rib_bar.stl
-    xyz: [0.0, 0.022, -0.1385]  # lies across the organ, partly sunk into it
+    xyz: [0.0, 0.022, -0.1325]  # lies across the organ, partly sunk into it
     rpy: [0.0, 0.0, 0.0]

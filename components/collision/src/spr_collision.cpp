@@ -369,7 +369,9 @@ SprQuery::SprQuery(const SceneModel& scene, const SprOptions& options)
   q.s = &scene.impl();
   q.sphere = std::make_shared<fcl::Sphered>(options.radius);
   q.object = std::make_unique<fcl::CollisionObjectd>(q.sphere, fcl::Transform3d::Identity());
-  q.request = fcl::CollisionRequestd(options.max_contacts, true);
+  // The proxy needs only which triangles are near (it does its own geometry); the other
+  // strategies use FCL's contact normals and depths.
+  q.request = fcl::CollisionRequestd(options.max_contacts, options.strategy != Strategy::proxy);
   q.trail.assign(options.plane_points, Eigen::Vector3d::Zero());
   contacts_.reserve(options.max_contacts);
   q.candidates.reserve(options.max_contacts);
@@ -430,59 +432,89 @@ const ContactResult& SprQuery::query(const Eigen::Vector3d& p, const Eigen::Vect
     const int substeps = std::clamp(static_cast<int>(std::ceil(L / (4 * rad))), 1, 8);
     size_t found = 0;
     for (int k = 0; k < substeps; ++k) {
-      Eigen::Vector3d goal = x + (p - x) / (substeps - k);
-      const double reach = (goal - x).norm();
-      found = q.gather(x, rad + reach + 1e-4, contacts_, r.truncated);
+      const Eigen::Vector3d target = x + (p - x) / (substeps - k);
+      const double reach = (target - x).norm();
+      // Sliding never takes the proxy farther from where it starts than `reach`.
+      found = q.gather(x, rad + 2 * reach + 1e-4, contacts_, r.truncated);
       if (found == 0) {
-        x = goal;
+        x = target;
         continue;
       }
-      Eigen::Vector3d planes[3];
-      int n_planes = 0;
-      for (int pass = 0; pass < 4; ++pass) {
-        const Eigen::Vector3d d = goal - x;
-        const double len = d.norm();
-        if (len < 1e-12) break;
+      // Rounds: slide on up to three planes tangent where the sphere touched; sliding on a
+      // tangent plane of a curved surface lifts the proxy off it (the plane's sag), so start
+      // again from there towards the target until it rests touching (or reaches the target).
+      for (int round = 0; round < 4; ++round) {
+        Eigen::Vector3d goal = target;
+        Eigen::Vector3d planes[3];
+        int n_planes = 0;
+        for (int pass = 0; pass < 4; ++pass) {
+          const Eigen::Vector3d d = goal - x;
+          const double len = d.norm();
+          if (len < 1e-12) break;
+          Eigen::Vector3d touch;
+          const double t = q.sweep(x, d, rad, touch);
+          if (t > 1) {
+            x = goal;
+            break;
+          }
+          x += std::max(0.0, t - 1e-7 / len) * d;  // stop just short of the surface
+          if (n_planes == 3) break;                 // a corner: stay
+          const Eigen::Vector3d dn = x - touch;
+          planes[n_planes++] = dn.norm() > 1e-12 ? Eigen::Vector3d(dn.normalized()) : Eigen::Vector3d(-d.normalized());
+          // Slide: the goal projected on the constraint planes (Zilles & Salisbury).
+          const auto onto = [&](const Eigen::Vector3d& g, const Eigen::Vector3d& m) {
+            const double s = (g - x).dot(m);
+            return s < 0 ? Eigen::Vector3d(g - s * m) : g;
+          };
+          if (n_planes == 1) {
+            goal = onto(goal, planes[0]);
+          } else if (n_planes == 2) {
+            const Eigen::Vector3d g2 = onto(goal, planes[1]);
+            if ((g2 - x).dot(planes[0]) >= -1e-12) {
+              goal = g2;
+            } else {
+              const Eigen::Vector3d line = planes[0].cross(planes[1]);
+              goal = line.norm() > 1e-9 ? Eigen::Vector3d(x + (goal - x).dot(line.normalized()) * line.normalized()) : g2;
+            }
+          } else {
+            goal = x;
+          }
+        }
+        if (n_planes == 0 || (x - target).norm() < 1e-12) break;  // reached the target freely
+        if (q.nearest(x).distance <= rad + 2e-6) break;            // resting on the surface
+      }
+      // Still lifted off (rounds that cycle between two creased features): go straight
+      // towards the target until the first touch, so the proxy always rests on the surface.
+      const Eigen::Vector3d d = target - x;
+      const double len = d.norm();
+      if (len > 1e-12 && q.nearest(x).distance > rad + 2e-6) {
         Eigen::Vector3d touch;
         const double t = q.sweep(x, d, rad, touch);
-        if (t > 1) {
-          x = goal;
-          break;
-        }
-        x += std::max(0.0, t - 1e-7 / len) * d;  // stop just short of the surface
-        if (n_planes == 3) {
-          goal = x;
-          break;
-        }
-        const Eigen::Vector3d dn = x - touch;
-        const Eigen::Vector3d n = dn.norm() > 1e-12 ? Eigen::Vector3d(dn.normalized()) : Eigen::Vector3d(d.normalized() * -1.0);
-        planes[n_planes++] = n;
-        // Slide: the goal projected on the constraint planes (Zilles & Salisbury).
-        const auto onto = [&](const Eigen::Vector3d& g, const Eigen::Vector3d& m) {
-          const double s = (g - x).dot(m);
-          return s < 0 ? Eigen::Vector3d(g - s * m) : g;
-        };
-        if (n_planes == 1) {
-          goal = onto(goal, planes[0]);
-        } else if (n_planes == 2) {
-          const Eigen::Vector3d g2 = onto(goal, planes[1]);
-          if ((g2 - x).dot(planes[0]) >= -1e-12) {
-            goal = g2;
-          } else {
-            const Eigen::Vector3d line = planes[0].cross(planes[1]);
-            goal = line.norm() > 1e-9 ? Eigen::Vector3d(x + (goal - x).dot(line.normalized()) * line.normalized()) : g2;
-          }
-        } else {
-          goal = x;  // three constraints: a corner, stay
-        }
+        x = t > 1 ? target : Eigen::Vector3d(x + std::max(0.0, t - 1e-7 / len) * d);
       }
     }
-    // Contact at the proxy: the nearest surface point of the last gathered candidates.
-    q.gather(x, rad + 2e-4, contacts_, r.truncated);
+    // Contact at the proxy: the last gather covered every point within r of where the proxy
+    // can be, so its candidates hold the proxy's contacts; report those within r + 20 µm.
+    contacts_.clear();
+    for (int t : q.candidates) {
+      const Eigen::Vector3i& f = q.s->mesh.triangles[t];
+      int feature = 6;
+      const Eigen::Vector3d cp = closest_on_triangle(x, q.s->mesh.vertices[f(0)], q.s->mesh.vertices[f(1)],
+                                                     q.s->mesh.vertices[f(2)], feature);
+      const double d = (x - cp).norm();
+      if (d > rad + 2e-5) continue;
+      RawContact rc;
+      rc.position = cp;
+      rc.normal = d > 1e-12 ? Eigen::Vector3d((x - cp) / d) : q.s->face_normal[t];
+      rc.depth = rad - d;
+      rc.triangle = t;
+      rc.part = q.s->mesh.part.empty() ? 0 : q.s->mesh.part[t];
+      contacts_.push_back(rc);
+    }
     r.contacts = contacts_.size();
     Nearest n = q.nearest(x);
     q.proxy = x;
-    if (n.triangle < 0 || n.distance > rad + 1e-5) {
+    if (n.triangle < 0 || n.distance > rad + 2e-5) {
       q.proxy_touching = false;
       r.proxy = x;
       return r;

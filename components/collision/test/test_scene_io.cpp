@@ -55,16 +55,16 @@ TEST(SceneIo, SceneFilePlacesPartsAndMergeKeepsTheirIndices) {
   const auto parts = load_scene_file(kRoot + "/config/scenes/default.yaml", kRoot);
   ASSERT_EQ(parts.size(), 2u);
   EXPECT_EQ(parts[0].id, "organ");
-  EXPECT_NEAR(parts[0].X_SK.translation().z(), -0.160, 1e-12);
+  EXPECT_NEAR(parts[0].X_SK.translation().z(), -0.152, 1e-12);
   const TriangleMesh all = merge(parts);
   EXPECT_EQ(all.triangles.size(), parts[0].mesh.triangles.size() + parts[1].mesh.triangles.size());
   ASSERT_EQ(all.part.size(), all.triangles.size());
   EXPECT_EQ(all.part.front(), 0);
   EXPECT_EQ(all.part.back(), 1);
-  // The organ's top (its +z pole) is at z = -0.140 m in S.
+  // The organ's top (its +z pole) is at z = -0.132 m in S.
   double top = -1;
   for (size_t i = 0; i < parts[0].mesh.vertices.size(); ++i) top = std::max(top, all.vertices[i].z());
-  EXPECT_NEAR(top, -0.140, 1e-6);
+  EXPECT_NEAR(top, -0.132, 1e-6);
   // rpy and scale are applied.
   const std::string f = write_temp("turned.yaml", "meshes:\n  - id: w\n    file: " + kRoot +
                                                       "/scene_meshes/wall_plate.obj\n    xyz: [1, 0, 0]\n"
@@ -133,4 +133,26 @@ TEST(SceneIo, WeldMergesCoincidentVerticesOnly) {
   EXPECT_EQ(m.vertices.size(), 5u);
   EXPECT_EQ(m.triangles[1](0), 1);
   EXPECT_EQ(m.triangles[1](2), 2);
+}
+
+TEST(SceneIo, TheProxyRestsOnTheSurfaceInTheOrganRibCorner) {
+  // Found in a closed-loop run: sliding into the concave corner where the rib lies on the
+  // organ, the proxy's rounds cycled between two creased features and ended lifted off the
+  // surface, so contact flickered on and off at 1 kHz. The path is the recorded tool tip.
+  const auto parts = load_scene_file(kRoot + "/config/scenes/default.yaml", kRoot);
+  const SceneModel scene(merge(parts));
+  SprOptions o;
+  SprQuery q(scene, o);
+  const Eigen::Vector3d above(0.00684, 0.00786, -0.110), from(0.00684, 0.00786, -0.1201), to(0.00294, 0.00964, -0.12014);
+  q.query(above, Eigen::Vector3d::Zero());
+  for (int k = 0; k <= 100; ++k) q.query(above + (from - above) * k / 100.0, Eigen::Vector3d::Zero());
+  int flicker = 0, touching = 0;
+  for (int k = 0; k <= 300; ++k) {
+    const Eigen::Vector3d tip = from + (to - from) * k / 300.0;
+    const ContactResult& r = q.query(tip, Eigen::Vector3d::Zero());
+    if (r.in_contact) ++touching;
+    else if ((r.proxy - tip).norm() > 1e-6) ++flicker;
+  }
+  EXPECT_EQ(flicker, 0) << "samples reported free while the proxy was held away from the tip";
+  EXPECT_EQ(touching, 301);
 }

@@ -9,6 +9,8 @@
 // mutex that only delivery threads take.
 #pragma once
 
+#include <palpate/dds/participant.hpp>
+
 #include <atomic>
 #include <functional>
 #include <limits>

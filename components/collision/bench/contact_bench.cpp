@@ -1,0 +1,585 @@
+// palpate_contact_bench: fidelity and speed of SprQuery's contact strategies.
+//
+// Fidelity: the SPR (r = 15 mm) is pressed d = 3 mm into analytic surfaces (plane, sphere,
+// cylinder, torus) meshed at several edge lengths, then slid along a path on the surface at
+// 50 mm/s with one query per 1 ms sample, its centre held at analytic_point + (r − d)·n.
+// The ideal answer is known at every sample (normal n, depth d), so each strategy's normal
+// and depth can be scored against it. Speed: query times on spheres of 1k … 1M triangles.
+// Markdown tables go to stdout (and to --out FILE); then a check of the targets.
+//
+// Usage: palpate_contact_bench [--quick] [--out FILE]
+// Exit status: 0 whatever the PASS/FAIL of the targets (a benchmark, not a test); 1 on an
+// internal error (bad mesh, I/O); 2 on bad arguments.
+#include <palpate/spr_collision.hpp>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace {
+
+using Eigen::Vector3d;
+using Eigen::Vector3i;
+using palpate::collision::ContactResult;
+using palpate::collision::SceneModel;
+using palpate::collision::SprOptions;
+using palpate::collision::SprQuery;
+using palpate::collision::Strategy;
+using palpate::collision::TriangleMesh;
+
+constexpr double kRadius_m = 0.015;      // SPR radius r (the paper's)
+constexpr double kDepth_m = 0.003;       // pressed depth d while sliding
+constexpr double kSpeed_mps = 0.05;      // tip speed along the path and during the approach
+constexpr double kPeriod_s = 0.001;      // one query per sample, as the 1 kHz haptic loop
+constexpr double kApproachGap_m = 0.005; // the approach starts with the SPR this far outside
+constexpr double kSlide_s = 1.0;         // measured sliding per fidelity run
+constexpr double kSpeedSlide_s = 2.0;    // sliding per speed run (more samples for the p99)
+
+std::string fmt(const char* format, ...) {
+  char buf[512];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(buf, sizeof buf, format, args);
+  va_end(args);
+  return buf;
+}
+
+double angle_deg(const Vector3d& a, const Vector3d& b) {
+  // atan2 rather than acos: accurate for the small angles that matter here.
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180 / M_PI;
+}
+
+/// Nearest-rank percentile (q in [0, 1]) of an unsorted sample; NaN if empty.
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const size_t rank = static_cast<size_t>(std::ceil(q * v.size()));
+  return v[std::min(v.size() - 1, rank == 0 ? 0 : rank - 1)];
+}
+
+// ---------------------------------------------------------------------------------------------
+// Analytic surfaces: a mesher, the outward normal anywhere near the surface (to check the
+// winding), and a path on the surface parametrised by lambda in [0, 1].
+
+struct SurfacePoint {
+  Vector3d p_SoP_S;  // point on the analytic surface (m)
+  Vector3d n_S;      // outward unit normal there
+};
+
+class Surface {
+ public:
+  virtual ~Surface() = default;
+  virtual const char* name() const = 0;
+  virtual std::string description() const = 0;
+  virtual TriangleMesh mesh(double edge_m) const = 0;
+  virtual Vector3d outward(const Vector3d& p_SoP_S) const = 0;
+  /// The path; the centre curve at (r − d) above it must be longer than the slide needs.
+  virtual SurfacePoint path(double lambda) const = 0;
+};
+
+/// Quad grid (ni × nj cells) of vertex(i, j), split into (a, b, d) and (a, d, c) with
+/// a = (i, j), b = (i+1, j), c = (i, j+1), d = (i+1, j+1): counter-clockwise seen from the
+/// side ∂/∂i × ∂/∂j points to. wrap_i/wrap_j: the grid is periodic in that direction.
+template <class Vertex>
+TriangleMesh grid_mesh(int ni, int nj, bool wrap_i, bool wrap_j, Vertex vertex) {
+  TriangleMesh m;
+  const int vi = wrap_i ? ni : ni + 1, vj = wrap_j ? nj : nj + 1;
+  m.vertices.reserve(static_cast<size_t>(vi) * vj);
+  for (int j = 0; j < vj; ++j)
+    for (int i = 0; i < vi; ++i) m.vertices.push_back(vertex(i, j));
+  const auto index = [&](int i, int j) { return (j % vj) * vi + (i % vi); };
+  m.triangles.reserve(2 * static_cast<size_t>(ni) * nj);
+  for (int j = 0; j < nj; ++j)
+    for (int i = 0; i < ni; ++i) {
+      const int a = index(i, j), b = index(i + 1, j), c = index(i, j + 1), d = index(i + 1, j + 1);
+      m.triangles.emplace_back(a, b, d);
+      m.triangles.emplace_back(a, d, c);
+    }
+  return m;
+}
+
+class Plane : public Surface {
+ public:
+  const char* name() const override { return "plane"; }
+  std::string description() const override {
+    return "z = 0, square grid patch ±40 mm split into right triangles; path: a straight line at 30° to the grid";
+  }
+  TriangleMesh mesh(double edge_m) const override {
+    const int n = static_cast<int>(std::round(2 * kHalf_m / edge_m));
+    const double step = 2 * kHalf_m / n;
+    return grid_mesh(n, n, false, false,
+                     [&](int i, int j) { return Vector3d(-kHalf_m + i * step, -kHalf_m + j * step, 0); });
+  }
+  Vector3d outward(const Vector3d&) const override { return Vector3d::UnitZ(); }
+  SurfacePoint path(double lambda) const override {
+    // 30° to the grid so the contact crosses edges, diagonals and vertices in every order.
+    const Vector3d dir(std::cos(M_PI / 6), std::sin(M_PI / 6), 0);
+    return {(-0.025 + 0.06 * lambda) * dir, Vector3d::UnitZ()};
+  }
+
+ private:
+  static constexpr double kHalf_m = 0.04;  // path ±25 mm + the 9 mm contact disc + margin
+};
+
+/// UV sphere with one vertex per pole (a proper manifold: the pole fans are shaded like the
+/// rest); equator and meridian edges ≈ edge_m.
+TriangleMesh uv_sphere(double R, int slices) {
+  const int stacks = std::max(2, slices / 2);
+  TriangleMesh m;
+  m.vertices.emplace_back(0, 0, R);
+  for (int s = 1; s < stacks; ++s)
+    for (int k = 0; k < slices; ++k) {
+      const double th = M_PI * s / stacks, ph = 2 * M_PI * k / slices;
+      m.vertices.emplace_back(R * std::sin(th) * std::cos(ph), R * std::sin(th) * std::sin(ph), R * std::cos(th));
+    }
+  m.vertices.emplace_back(0, 0, -R);
+  const int north = 0, south = static_cast<int>(m.vertices.size()) - 1;
+  const auto ring = [&](int s, int k) { return 1 + (s - 1) * slices + (k % slices); };
+  for (int k = 0; k < slices; ++k) m.triangles.emplace_back(north, ring(1, k), ring(1, k + 1));
+  for (int s = 1; s < stacks - 1; ++s)
+    for (int k = 0; k < slices; ++k) {
+      const int a = ring(s, k), b = ring(s, k + 1), c = ring(s + 1, k), d = ring(s + 1, k + 1);
+      m.triangles.emplace_back(a, c, d);
+      m.triangles.emplace_back(a, d, b);
+    }
+  for (int k = 0; k < slices; ++k) m.triangles.emplace_back(ring(stacks - 1, k), south, ring(stacks - 1, k + 1));
+  return m;
+}
+
+class Sphere : public Surface {
+ public:
+  static constexpr double kR_m = 0.05;
+  const char* name() const override { return "sphere"; }
+  std::string description() const override {
+    return "R = 50 mm, UV sphere (single-vertex poles, equator/meridian edges ≈ h); path: a great circle tilted "
+           "30° to the equator (latitude within ±30°)";
+  }
+  TriangleMesh mesh(double edge_m) const override {
+    return uv_sphere(kR_m, std::max(8, static_cast<int>(std::round(2 * M_PI * kR_m / edge_m))));
+  }
+  Vector3d outward(const Vector3d& p) const override { return p.normalized(); }
+  SurfacePoint path(double lambda) const override {
+    // 2 rad of a tilted great circle (124 mm at the centre's 62 mm: the 2 s speed runs),
+    // starting at -0.4 rad.
+    const double a = -0.4 + 2.0 * lambda;
+    const Vector3d e1 = Vector3d::UnitX(), e2(0, std::cos(M_PI / 6), std::sin(M_PI / 6));
+    const Vector3d n = std::cos(a) * e1 + std::sin(a) * e2;
+    return {kR_m * n, n};
+  }
+};
+
+class Cylinder : public Surface {
+ public:
+  const char* name() const override { return "cylinder"; }
+  std::string description() const override {
+    return "R = 30 mm, axis z, open tube z = ±40 mm, edges ≈ h around and along; path: a helix at 30° pitch";
+  }
+  TriangleMesh mesh(double edge_m) const override {
+    const int slices = std::max(8, static_cast<int>(std::round(2 * M_PI * kR_m / edge_m)));
+    const int rings = std::max(1, static_cast<int>(std::round(2 * kHalf_m / edge_m)));
+    return grid_mesh(slices, rings, true, false, [&](int i, int j) {
+      const double ph = 2 * M_PI * i / slices;
+      return Vector3d(kR_m * std::cos(ph), kR_m * std::sin(ph), -kHalf_m + 2 * kHalf_m * j / rings);
+    });
+  }
+  Vector3d outward(const Vector3d& p) const override { return Vector3d(p.x(), p.y(), 0).normalized(); }
+  SurfacePoint path(double lambda) const override {
+    // Centre at 42 mm from the axis: 70 mm of helix, 30° pitch, z from -17.5 mm.
+    const double centre_R_m = kR_m + kRadius_m - kDepth_m, length_m = 0.07, pitch = M_PI / 6;
+    const double ph = lambda * length_m * std::cos(pitch) / centre_R_m;
+    const double z = -0.0175 + lambda * length_m * std::sin(pitch);
+    const Vector3d n(std::cos(ph), std::sin(ph), 0);
+    return {kR_m * n + z * Vector3d::UnitZ(), n};
+  }
+
+ private:
+  static constexpr double kR_m = 0.03;
+  static constexpr double kHalf_m = 0.04;
+};
+
+class Torus : public Surface {
+ public:
+  const char* name() const override { return "torus"; }
+  std::string description() const override {
+    return "R = 60 mm, tube 25 mm, axis z, full torus, edges ≈ h on the outer equator (shorter inside); path: "
+           "around the outer equator with a ±0.08 rad (±2 mm) tube-angle wobble";
+  }
+  TriangleMesh mesh(double edge_m) const override {
+    const int nu = std::max(8, static_cast<int>(std::round(2 * M_PI * (kR_m + kA_m) / edge_m)));
+    const int nv = std::max(8, static_cast<int>(std::round(2 * M_PI * kA_m / edge_m)));
+    return grid_mesh(nu, nv, true, true, [&](int i, int j) { return point(2 * M_PI * i / nu, 2 * M_PI * j / nv); });
+  }
+  Vector3d outward(const Vector3d& p) const override {
+    const Vector3d core = kR_m * Vector3d(p.x(), p.y(), 0).normalized();
+    return (p - core).normalized();
+  }
+  SurfacePoint path(double lambda) const override {
+    const double u = -0.3 + 0.8 * lambda;  // 78 mm at the centre's 97 mm
+    const double v = 0.08 * std::sin(12 * u);
+    const Vector3d n(std::cos(v) * std::cos(u), std::cos(v) * std::sin(u), std::sin(v));
+    return {point(u, v), n};
+  }
+
+ private:
+  static constexpr double kR_m = 0.06, kA_m = 0.025;
+  static Vector3d point(double u, double v) {
+    return {(kR_m + kA_m * std::cos(v)) * std::cos(u), (kR_m + kA_m * std::cos(v)) * std::sin(u), kA_m * std::sin(v)};
+  }
+};
+
+/// Internal check: every triangle winds counter-clockwise seen from outside.
+void check_winding(const TriangleMesh& m, const Surface& surface) {
+  for (size_t t = 0; t < m.triangles.size(); ++t) {
+    const Vector3i& f = m.triangles[t];
+    const Vector3d& a = m.vertices[f(0)];
+    const Vector3d& b = m.vertices[f(1)];
+    const Vector3d& c = m.vertices[f(2)];
+    if ((b - a).cross(c - a).dot(surface.outward((a + b + c) / 3)) <= 0)
+      throw std::logic_error(std::string(surface.name()) + " mesh: triangle " + std::to_string(t) +
+                             " winds clockwise seen from outside");
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The tip's trajectory: approach along the normal, then slide with the centre at depth d.
+
+struct PathSample {
+  Vector3d p_SoT_S;  // SPR centre (tool tip) (m)
+  Vector3d v_T_S;    // its velocity (m/s)
+  Vector3d n_S;      // analytic outward normal of the touched point
+  bool measured;     // the sliding part; the approach only brings every strategy to depth d
+};
+
+Vector3d centre_at(const SurfacePoint& s) { return s.p_SoP_S + (kRadius_m - kDepth_m) * s.n_S; }
+
+std::vector<PathSample> make_path(const Surface& surface, double slide_s) {
+  std::vector<PathSample> out;
+  const double step_m = kSpeed_mps * kPeriod_s;
+  // Approach: from kApproachGap_m outside straight in along the normal to depth d.
+  const SurfacePoint s0 = surface.path(0);
+  const Vector3d from = s0.p_SoP_S + (kRadius_m + kApproachGap_m) * s0.n_S, to = centre_at(s0);
+  const int n_approach = static_cast<int>(std::ceil((from - to).norm() / step_m));
+  for (int i = 0; i <= n_approach; ++i)
+    out.push_back({from + (to - from) * (static_cast<double>(i) / n_approach), -kSpeed_mps * s0.n_S, s0.n_S, false});
+  // Slide: resample the centre curve by arc length so the tip moves at exactly kSpeed_mps
+  // (the paths are not arc-length parametrised, the torus wobble least of all).
+  const int n_table = 20000;
+  std::vector<double> length_m(n_table + 1, 0.0);
+  Vector3d last = to;
+  for (int i = 1; i <= n_table; ++i) {
+    const Vector3d c = centre_at(surface.path(static_cast<double>(i) / n_table));
+    length_m[i] = length_m[i - 1] + (c - last).norm();
+    last = c;
+  }
+  const int n_slide = static_cast<int>(std::round(slide_s / kPeriod_s));
+  if (n_slide * step_m > length_m.back())
+    throw std::logic_error(std::string(surface.name()) + ": path shorter than the slide");
+  Vector3d previous = to;
+  for (int k = 1; k <= n_slide; ++k) {
+    const double s = k * step_m;
+    const size_t i = std::lower_bound(length_m.begin(), length_m.end(), s) - length_m.begin();
+    const double u = (s - length_m[i - 1]) / (length_m[i] - length_m[i - 1]);
+    const SurfacePoint sp = surface.path((i - 1 + u) / n_table);
+    const Vector3d c = centre_at(sp);
+    out.push_back({c, (c - previous) / kPeriod_s, sp.n_S, true});
+    previous = c;
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// One strategy along one path.
+
+struct Variant {
+  const char* label;
+  Strategy strategy;
+  bool force_shading;  // proxy only
+};
+
+const Variant kVariants[] = {
+    {"paper_average", Strategy::paper_average, false},
+    {"paper_plane", Strategy::paper_plane, false},
+    {"nearest", Strategy::nearest, false},
+    {"proxy (no shading)", Strategy::proxy, false},
+    {"proxy + force_shading", Strategy::proxy, true},
+};
+constexpr size_t kBaseline = 0, kBest = 4;  // indices in kVariants
+
+struct Metrics {
+  double err_median_deg = NAN, err_max_deg = NAN;
+  double step_max_deg = 0;            // largest normal change between consecutive in-contact samples
+  double ripple_pct = NAN;            // (max depth − min depth)/d over in-contact samples
+  double depth_mean_m = NAN;
+  size_t samples = 0, lost = 0, truncated = 0;
+  double contacts_median = NAN;
+  double us_median = NAN, us_p99 = NAN, us_max = NAN;
+};
+
+Metrics run(const SceneModel& scene, const Variant& variant, const std::vector<PathSample>& path) {
+  SprOptions o;
+  o.radius = kRadius_m;
+  o.strategy = variant.strategy;
+  o.force_shading = variant.force_shading;
+  SprQuery q(scene, o);
+  std::vector<double> err_deg, us, contacts;
+  err_deg.reserve(path.size());
+  us.reserve(path.size());
+  contacts.reserve(path.size());
+  Metrics m;
+  double depth_min = INFINITY, depth_max = -INFINITY, depth_sum = 0;
+  Vector3d last_n = Vector3d::Zero();
+  for (const PathSample& s : path) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const ContactResult& r = q.query(s.p_SoT_S, s.v_T_S);
+    const auto t1 = std::chrono::steady_clock::now();
+    if (!s.measured) continue;
+    ++m.samples;
+    us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    contacts.push_back(static_cast<double>(r.contacts));
+    if (r.truncated) ++m.truncated;
+    if (!r.in_contact) {
+      ++m.lost;  // no force at all: counted, kept out of the direction and depth statistics
+      continue;
+    }
+    err_deg.push_back(angle_deg(r.normal, s.n_S));
+    if (!last_n.isZero()) m.step_max_deg = std::max(m.step_max_deg, angle_deg(r.normal, last_n));
+    last_n = r.normal;
+    depth_min = std::min(depth_min, r.depth);
+    depth_max = std::max(depth_max, r.depth);
+    depth_sum += r.depth;
+  }
+  if (!err_deg.empty()) {
+    m.err_median_deg = percentile(err_deg, 0.5);
+    m.err_max_deg = percentile(err_deg, 1.0);
+    m.ripple_pct = 100 * (depth_max - depth_min) / kDepth_m;
+    m.depth_mean_m = depth_sum / err_deg.size();
+  }
+  m.contacts_median = percentile(contacts, 0.5);
+  m.us_median = percentile(us, 0.5);
+  m.us_p99 = percentile(us, 0.99);
+  m.us_max = percentile(us, 1.0);
+  return m;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Target check: the worst figure of a variant over the smooth surfaces at ≤ 5 mm.
+
+struct Worst {
+  double value = -INFINITY;
+  std::string where = "-";
+  void add(double v, const std::string& at) {
+    if (std::isnan(v)) v = INFINITY;  // no contact at all: as bad as it gets
+    if (v > value) {
+      value = v;
+      where = at;
+    }
+  }
+};
+
+struct Targets {
+  Worst err_median, err_max, step_max, ripple, lost;
+  double p99_100k_us = NAN;
+};
+
+struct Output {
+  std::string markdown;
+  void operator()(const std::string& s) {
+    std::cout << s << std::flush;
+    markdown += s;
+  }
+};
+
+void fidelity(const std::vector<double>& edges_m, Output& out, Targets (&targets)[2]) {
+  const Plane plane;
+  const Sphere sphere;
+  const Cylinder cylinder;
+  const Torus torus;
+  const Surface* surfaces[] = {&plane, &sphere, &cylinder, &torus};
+  out("## Fidelity: sliding at depth d = 3 mm, r = 15 mm, 50 mm/s, 1 ms samples, 1 s measured\n\n");
+  out("Direction error: angle between the result's normal and the analytic normal. Δn: largest change of the "
+      "normal between consecutive in-contact samples. Ripple: (max − min depth)/d. No contact: sliding samples "
+      "of 1000 without contact (left out of the other columns).\n\n");
+  for (const Surface* surface : surfaces) {
+    out(fmt("### %s\n\n", surface->name()));
+    out(surface->description() + "\n\n");
+    out("| edge (mm) | triangles | strategy | dir. error median (°) | dir. error max (°) | max Δn per 1 ms (°) | "
+        "ripple (%) | mean depth (mm) | no contact |\n");
+    out("|---|---|---|---|---|---|---|---|---|\n");
+    for (double edge_m : edges_m) {
+      std::cerr << "fidelity: " << surface->name() << " at " << edge_m * 1e3 << " mm\n";
+      TriangleMesh mesh = surface->mesh(edge_m);
+      check_winding(mesh, *surface);
+      const SceneModel scene(std::move(mesh));
+      if (scene.report().degenerate_removed != 0)
+        throw std::logic_error(std::string(surface->name()) + " mesh has degenerate triangles");
+      const std::vector<PathSample> path = make_path(*surface, kSlide_s);
+      for (size_t v = 0; v < std::size(kVariants); ++v) {
+        const Metrics m = run(scene, kVariants[v], path);
+        out(fmt("| %g | %zu | %s | %.3f | %.3f | %.3f | %.2f | %.4f | %zu |\n", edge_m * 1e3,
+                scene.mesh().triangles.size(), kVariants[v].label, m.err_median_deg, m.err_max_deg, m.step_max_deg,
+                m.ripple_pct, m.depth_mean_m * 1e3, m.lost));
+        const int slot = v == kBaseline ? 0 : v == kBest ? 1 : -1;
+        if (slot >= 0 && edge_m <= 0.005 + 1e-9) {
+          const std::string at = fmt("%s, %g mm", surface->name(), edge_m * 1e3);
+          Targets& t = targets[slot];
+          t.err_median.add(m.err_median_deg, at);
+          t.err_max.add(m.err_max_deg, at);
+          t.step_max.add(m.step_max_deg, at);
+          t.ripple.add(m.ripple_pct, at);
+          t.lost.add(static_cast<double>(m.lost), at);
+        }
+      }
+    }
+    out("\n");
+  }
+}
+
+void speed(const std::vector<int>& targets_tri, Output& out, Targets (&targets)[2]) {
+  const Sphere sphere;
+  out("## Speed: sliding on a sphere R = 50 mm (same path, 2 s = 2000 queries timed)\n\n");
+  out("Query time: std::chrono::steady_clock around each SprQuery::query. Contacts: FCL contacts per query "
+      "(median); truncated: queries that hit max_contacts = 4096.\n\n");
+  out("| triangles | edge (mm) | SceneModel build (ms) | strategy | median (µs) | p99 (µs) | max (µs) | contacts | "
+      "truncated | dir. error max (°) | no contact |\n");
+  out("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  const std::vector<PathSample> path = make_path(sphere, kSpeedSlide_s);
+  for (int n_tri : targets_tri) {
+    // A UV sphere with S slices has 2·S·(S/2 − 1) triangles: pick S closest to the target.
+    int slices = 8;
+    const auto count = [](int s) { return 2 * s * (std::max(2, s / 2) - 1); };
+    while (std::abs(count(slices + 2) - n_tri) < std::abs(count(slices) - n_tri)) slices += 2;
+    std::cerr << "speed: " << count(slices) << " triangles\n";
+    TriangleMesh mesh = uv_sphere(Sphere::kR_m, slices);
+    check_winding(mesh, sphere);
+    const auto t0 = std::chrono::steady_clock::now();
+    const SceneModel scene(std::move(mesh));
+    const double build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double edge_mm = 2 * M_PI * Sphere::kR_m / slices * 1e3;
+    for (size_t v = 0; v < std::size(kVariants); ++v) {
+      const Metrics m = run(scene, kVariants[v], path);
+      out(fmt("| %zu | %.2f | %.0f | %s | %.1f | %.1f | %.1f | %.0f | %zu | %.3f | %zu |\n",
+              scene.mesh().triangles.size(), edge_mm, build_ms, kVariants[v].label, m.us_median, m.us_p99, m.us_max,
+              m.contacts_median, m.truncated, m.err_max_deg, m.lost));
+      if (n_tri == 100000 && (v == kBaseline || v == kBest)) targets[v == kBaseline ? 0 : 1].p99_100k_us = m.us_p99;
+    }
+  }
+  out("\n");
+}
+
+/// Pressing straight into the 2 mm plane to depths past r: which strategies keep a force
+/// pointing out of the surface once the centre is below it.
+void deep_press(Output& out) {
+  const Plane plane;
+  const SceneModel scene(plane.mesh(0.002));
+  const double depths_mm[] = {3, 10, 14, 16, 25, 31};
+  out("## Pressing deeper than r (plane, 2 mm grid, straight down at 50 mm/s from 5 mm outside)\n\n");
+  out("Each cell: reported depth (mm) / angle of the normal from +z (°) at the end of the press; \"none\": no "
+      "contact. Ideal: depth = pressed depth, 0°.\n\n| strategy |");
+  for (double d : depths_mm) out(fmt(" %g mm |", d));
+  out("\n|---|");
+  for (size_t i = 0; i < std::size(depths_mm); ++i) out("---|");
+  out("\n");
+  const Vector3d p_xy(0.0013, -0.0007, 0);  // off the grid's vertices
+  const double step_m = kSpeed_mps * kPeriod_s;
+  for (const Variant& variant : kVariants) {
+    out(fmt("| %s |", variant.label));
+    for (double d_mm : depths_mm) {
+      SprOptions o;
+      o.radius = kRadius_m;
+      o.strategy = variant.strategy;
+      o.force_shading = variant.force_shading;
+      SprQuery q(scene, o);
+      const double from_z = kRadius_m + kApproachGap_m, to_z = kRadius_m - d_mm * 1e-3;
+      const int n = static_cast<int>(std::ceil((from_z - to_z) / step_m));
+      const ContactResult* r = nullptr;
+      for (int i = 0; i <= n; ++i)
+        r = &q.query(p_xy + Vector3d(0, 0, from_z + (to_z - from_z) * i / n), Vector3d(0, 0, -kSpeed_mps));
+      if (r->in_contact)
+        out(fmt(" %.2f / %.1f |", r->depth * 1e3, angle_deg(r->normal, Vector3d::UnitZ())));
+      else
+        out(" none |");
+    }
+    out("\n");
+  }
+  out("\n");
+}
+
+void check(const Targets (&t)[2], bool quick, Output& out) {
+  out(fmt("## Targets: worst over plane, sphere, cylinder, torus at edge ≤ 5 mm (%s)\n\n",
+          quick ? "--quick: 2 and 5 mm only" : "0.5, 1, 2, 5 mm"));
+  out("| target | proxy + force_shading | | paper_average (baseline) | |\n|---|---|---|---|---|\n");
+  const auto row = [&](const char* what, const Worst Targets::*field, double limit, const char* unit, int digits) {
+    const auto cell = [&](const Worst& w) {
+      return fmt("%.*f%s (%s) | %s", digits, w.value, unit, w.where.c_str(), w.value <= limit ? "PASS" : "FAIL");
+    };
+    out(fmt("| %s | %s | %s |\n", what, cell(t[1].*field).c_str(), cell(t[0].*field).c_str()));
+  };
+  row("direction error median ≤ 1°", &Targets::err_median, 1, "°", 3);
+  row("direction error max ≤ 5°", &Targets::err_max, 5, "°", 3);
+  row("largest change per 1 ms sample ≤ 2°", &Targets::step_max, 2, "°", 3);
+  row("magnitude ripple ≤ 5 %", &Targets::ripple, 5, " %", 2);
+  row("samples without contact = 0", &Targets::lost, 0, "", 0);
+  const auto p99 = [](double us) {
+    return std::isnan(us) ? std::string("not run | -") : fmt("%.1f µs | %s", us, us <= 50 ? "PASS" : "FAIL");
+  };
+  out(fmt("| query p99 ≤ 50 µs at 100k triangles | %s | %s |\n\n", p99(t[1].p99_100k_us).c_str(),
+          p99(t[0].p99_100k_us).c_str()));
+}
+
+int usage(const char* argv0, int status) {
+  (status ? std::cerr : std::cout) << "usage: " << argv0
+                                   << " [--quick] [--out FILE]\n"
+                                      "  --quick     only the 2 and 5 mm meshes and sphere sizes up to 100k (smoke run)\n"
+                                      "  --out FILE  also write the markdown tables to FILE\n";
+  return status;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool quick = false;
+  std::string out_path;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--quick") quick = true;
+    else if (a == "--out" && i + 1 < argc) out_path = argv[++i];
+    else if (a == "--help" || a == "-h") return usage(argv[0], 0);
+    else return usage(argv[0], 2);
+  }
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    Output out;
+    out(fmt("# palpate_contact_bench%s\n\n", quick ? " --quick" : ""));
+    Targets targets[2];  // [0] paper_average, [1] proxy + force_shading
+    const std::vector<double> edges_m =
+        quick ? std::vector<double>{0.002, 0.005} : std::vector<double>{0.0005, 0.001, 0.002, 0.005, 0.01};
+    const std::vector<int> sizes = quick ? std::vector<int>{1000, 10000, 100000}
+                                         : std::vector<int>{1000, 10000, 100000, 1000000};
+    fidelity(edges_m, out, targets);
+    speed(sizes, out, targets);
+    deep_press(out);
+    check(targets, quick, out);
+    out(fmt("Run time %.0f s.\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
+    if (!out_path.empty()) {
+      std::ofstream f(out_path);
+      f << out.markdown;
+      f.close();
+      if (!f) throw std::runtime_error("cannot write " + out_path);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "palpate_contact_bench: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,117 @@
+#!/usr/bin/python3
+"""Writes a closed-loop graph file (bringup/closed_loop.yaml is its default output).
+
+usage: closed_loop_graph.py [--scene FILE] [--strategy NAME] [--backend fastdds|cyclonedds|mixed]
+                            [--composed] [--domain N] [--radius M] [--out FILE]
+
+--backend mixed (default) puts mtm_sim, psm_sim and collision on Fast DDS and mtm_control and
+teleop on Cyclone DDS; --composed runs every component in one process (one participant).
+"""
+import argparse
+import sys
+
+HEADER = """\
+# demo-watch: /palpate/contact
+# The closed haptic loop of the paper (section 3, Algorithm 1), {layout} over
+# loopback DDS{vendors}:
+#   operator model → mtm_sim → teleop → psm_sim → collision → mtm_control → mtm_sim
+# Topics: /MTMR/measured_js, /MTMR/measured_cp (mtm_sim) → teleop → /PSM1/servo_cp → psm_sim →
+# /PSM1/measured_cp, /PSM1/measured_cv → collision → /palpate/contact → mtm_control →
+# /MTMR/servo_jf → mtm_sim; monitors: /palpate/haptic_wrench, /palpate/scene, /palpate/status.
+# ./bringup/demo generates variants of this file (scene, strategy, backend, composed) with
+# tools/closed_loop_graph.py; bringup/closed_loop.yaml is its default output.
+# The two command topics use the best-effort "loop" profile here, not config/qos.yaml's
+# reliable one (which a real dVRK's ROS 2 bridge needs): a reliable reader that loses a sample
+# holds back the newer ones until the writer's next heartbeat, stalling the loop ~100 ms.
+domain: {domain}
+qos_file: config/qos.yaml
+processes:
+"""
+
+COMPONENTS = {
+    "mtm": ("/MTMR/servo_jf", """\
+      - type: palpate::MtmSim
+        name: mtm_sim
+        parameters:
+          rate_hz: 1000
+          scenario: config/scenarios/closed_loop_probe.yaml
+          start_on_command: true
+          q_start: [0, 0, 0.2, 0, 0, 0, 0]
+"""),
+    "control": ("/MTMR/servo_jf", """\
+      - type: palpate::MtmControl
+        name: mtm_control
+        parameters:
+          K: [1000, 1000, 1000]
+          B: [2, 2, 2]
+          max_force: 8
+          max_force_rate: 2000
+"""),
+    "teleop": ("/PSM1/servo_cp", """\
+      - type: palpate::Teleop
+        name: teleop
+        parameters:
+          scale: 0.2
+"""),
+    "psm": ("/PSM1/servo_cp", """\
+      - type: palpate::PsmSim
+        name: psm_sim
+        parameters:
+          rate_hz: 1000
+"""),
+    "collision": (None, """\
+      - type: palpate::Collision
+        name: collision
+        parameters:
+          scene: {scene}
+          strategy: {strategy}
+          radius: {radius}
+"""),
+}
+MIXED = {"mtm": "fastdds", "control": "cyclonedds", "teleop": "cyclonedds", "psm": "fastdds",
+         "collision": "fastdds"}
+
+
+def graph(scene, strategy, backend, composed, domain, radius):
+    vendors = {"mixed": ", mixing both vendors", "fastdds": " on Fast DDS",
+               "cyclonedds": " on Cyclone DDS"}[backend]
+    out = HEADER.format(layout="all components in one process" if composed else "one component per process",
+                        vendors=vendors, domain=domain)
+    fill = dict(scene=scene, strategy=strategy, radius=radius)
+    if composed:
+        b = "fastdds" if backend == "mixed" else backend
+        out += f"  - name: loop\n    backend: {b}\n"
+        out += "    qos_overrides: {/MTMR/servo_jf: loop, /PSM1/servo_cp: loop}\n    components:\n"
+        for name in ("mtm", "control", "teleop", "psm", "collision"):
+            out += COMPONENTS[name][1].format(**fill)
+        return out
+    for name in ("mtm", "control", "teleop", "psm", "collision"):
+        topic, text = COMPONENTS[name]
+        b = MIXED[name] if backend == "mixed" else backend
+        out += f"  - name: {name}\n    backend: {b}\n"
+        if topic:
+            out += f"    qos_overrides: {{{topic}: loop}}\n"
+        out += "    components:\n" + text.format(**fill)
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scene", default="config/scenes/default.yaml")
+    ap.add_argument("--strategy", default="proxy", choices=["paper_average", "paper_plane", "nearest", "proxy"])
+    ap.add_argument("--backend", default="mixed", choices=["mixed", "fastdds", "cyclonedds"])
+    ap.add_argument("--composed", action="store_true")
+    ap.add_argument("--domain", type=int, default=23)
+    ap.add_argument("--radius", type=float, default=0.015)
+    ap.add_argument("--out", default="-")
+    a = ap.parse_args()
+    text = graph(a.scene, a.strategy, a.backend, a.composed, a.domain, a.radius)
+    if a.out == "-":
+        sys.stdout.write(text)
+    else:
+        with open(a.out, "w") as f:
+            f.write(text)
+
+
+if __name__ == "__main__":
+    main()

@@ -51,3 +51,9 @@ add_test(NAME slave.teleop_chain
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/slave/test_teleop_chain.py
                  $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate>)
 set_tests_properties(slave.teleop_chain PROPERTIES TIMEOUT 180)
+
+# The whole closed loop, launched and recorded like the demo (four graphs, one after the other).
+add_test(NAME slave.closed_loop
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/slave/test_closed_loop.py
+                 $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate_monitor>)
+set_tests_properties(slave.closed_loop PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

@@ -1,0 +1,117 @@
+#!/usr/bin/python3
+"""The closed haptic loop over loopback DDS, launched as a real graph and watched by
+palpate_monitor (the demo's recorder): operator model → mtm_sim → teleop → psm_sim →
+collision → mtm_control → mtm_sim on the default scene, ~11 s of the probing scenario
+(a press on the organ's top, then one at x = +20 mm).
+
+Checks, per run: the loop makes contact; the haptic force opposes penetration (F_M · n > 0,
+with R_MS = I so n_S is n_M); penetration stays bounded; |F_M| stays within the saturation;
+the loop runs at its rate. Runs: all Fast DDS, all Cyclone DDS, mixed vendors, and composed in
+one process — which must show the same contact behaviour as the multi-process mixed run.
+
+usage: test_closed_loop.py CONTAINER MONITOR
+"""
+import bisect
+import csv
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CONTAINER = MONITOR = None
+MAX_FORCE = 8.0   # mtm_control's max_force in tools/closed_loop_graph.py
+DURATION = 12.0
+
+
+def run_loop(backend, composed, domain):
+    tmp = tempfile.mkdtemp(prefix=f"palpate_loop_{backend}_")
+    graph = os.path.join(tmp, "graph.yaml")
+    cmd = ["/usr/bin/python3", os.path.join(ROOT, "tools", "closed_loop_graph.py"), "--backend", backend,
+           "--domain", str(domain), "--out", graph] + (["--composed"] if composed else [])
+    subprocess.run(cmd, check=True)
+    env = dict(os.environ, PALPATE_DOMAIN_ID=str(domain))
+    launcher = subprocess.Popen([os.path.join(ROOT, "bringup", "launch"), graph, "--container", CONTAINER],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    try:
+        mon = subprocess.run([MONITOR, "--out", tmp, "--duration", str(DURATION), "--quiet"], env=env,
+                             capture_output=True, text=True, timeout=DURATION + 30)
+    finally:
+        launcher.send_signal(2)
+        log, _ = launcher.communicate(timeout=30)
+    with open(os.path.join(tmp, "contact.csv")) as f:
+        contact = list(csv.DictReader(f))
+    with open(os.path.join(tmp, "wrench.csv")) as f:
+        wrench = list(csv.DictReader(f))
+    return contact, wrench, mon.stdout + mon.stderr, log
+
+
+def figures(contact, wrench):
+    """Contact fraction, max depth, max |F|, fraction of loaded samples with F·n > 0,
+    depth of the first press (mean over its plateau), samples per second."""
+    c_t = [float(r["t_stamp_s"]) for r in contact]
+    loaded = opposing = 0
+    max_f = 0.0
+    for w in wrench:
+        f = [float(w[k]) for k in ("f_x", "f_y", "f_z")]
+        mag = math.sqrt(sum(x * x for x in f))
+        max_f = max(max_f, mag)
+        if mag < 0.2:
+            continue
+        # The contact the controller could have used: the newest one stamped before this command.
+        i = bisect.bisect_right(c_t, float(w["t_stamp_s"])) - 1
+        if i < 0 or contact[i]["in_contact"] != "1":
+            continue
+        n = [float(contact[i][k]) for k in ("n_x", "n_y", "n_z")]
+        loaded += 1
+        opposing += sum(a * b for a, b in zip(f, n)) > 0
+    depths = [float(r["depth"]) for r in contact]
+    span = float(contact[-1]["t_rx_s"]) - float(contact[0]["t_rx_s"])
+    t0 = float(contact[0]["t_rx_s"])
+    # The first press holds from 3 s to 4 s of the scenario (which starts with the graph).
+    first = [float(r["depth"]) for r in contact if 2.9 < float(r["t_rx_s"]) - t0 < 3.9 and r["in_contact"] == "1"]
+    return dict(in_contact=sum(r["in_contact"] == "1" for r in contact) / len(contact), max_depth=max(depths),
+                max_force=max_f, opposing=opposing / max(1, loaded), loaded=loaded,
+                first_press=sum(first) / len(first) if first else 0.0, rate=len(contact) / span)
+
+
+class ClosedLoop(unittest.TestCase):
+    results = {}
+
+    def check(self, name, backend, composed, domain):
+        contact, wrench, mon, log = run_loop(backend, composed, domain)
+        self.assertGreater(len(contact), 1000, f"{name}: too few contact samples\n{mon}\n{log}")
+        f = figures(contact, wrench)
+        print(f"{name}: {f}")
+        ClosedLoop.results[name] = f
+        self.assertGreater(f["rate"], 800, f"{name}: the loop ran at {f['rate']:.0f} Hz")
+        self.assertGreater(f["in_contact"], 0.15, f"{name}: hardly any contact\n{mon}")
+        self.assertGreater(f["loaded"], 500, f"{name}: hardly any haptic force\n{mon}")
+        self.assertGreater(f["opposing"], 0.99, f"{name}: force does not oppose penetration")
+        self.assertLess(f["max_depth"], 0.010, f"{name}: penetration not bounded")
+        self.assertLessEqual(f["max_force"], MAX_FORCE + 1e-6, f"{name}: force above saturation")
+        self.assertGreater(f["first_press"], 0.0005, f"{name}: the first press did not load the surface")
+        return f
+
+    def test_1_fastdds(self):
+        self.check("fastdds", "fastdds", False, 63)
+
+    def test_2_cyclonedds(self):
+        self.check("cyclonedds", "cyclonedds", False, 64)
+
+    def test_3_mixed(self):
+        self.check("mixed", "mixed", False, 65)
+
+    def test_4_composed_matches_multi_process(self):
+        f = self.check("composed", "mixed", True, 66)
+        ref = ClosedLoop.results.get("mixed") or self.check("mixed", "mixed", False, 65)
+        self.assertAlmostEqual(f["first_press"], ref["first_press"], delta=0.0005,
+                               msg=f"first press depth: composed {f['first_press']} vs multi-process {ref['first_press']}")
+        self.assertAlmostEqual(f["in_contact"], ref["in_contact"], delta=0.08)
+
+
+if __name__ == "__main__":
+    CONTAINER, MONITOR = sys.argv.pop(1), sys.argv.pop(1)
+    unittest.main(verbosity=2)

@@ -57,3 +57,10 @@ add_test(NAME slave.closed_loop
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/slave/test_closed_loop.py
                  $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate_monitor>)
 set_tests_properties(slave.closed_loop PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+add_executable(test_collision_component slave/test_collision_component.cpp)
+target_compile_definitions(test_collision_component PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(test_collision_component PRIVATE palpate_framework GTest::gtest_main
+                      -Wl,--no-as-needed ${palpate_component_libs} -Wl,--as-needed)
+add_test(NAME slave.collision_component COMMAND test_collision_component)
+set_tests_properties(slave.collision_component PROPERTIES TIMEOUT 120)

@@ -99,7 +99,7 @@ class CollisionComponent : public Component {
   }
 
   void on_activate() override {
-    if (current_) current_->query->reset();
+    if (current_ && current_->query) current_->query->reset();
     std::lock_guard<std::mutex> lock(mutex_);
     announce_ = true;  // the builder owns parts_
     wake_.notify_one();
@@ -150,7 +150,7 @@ class CollisionComponent : public Component {
     }
     msg_.header().stamp() = m.header().stamp();
     set_point(msg_.tool_tip(), p);
-    if (!current_) {
+    if (!current_ || !current_->query) {
       clear_contact(p);
     } else {
       const collision::ContactResult& r = current_->query->query(p, v);
@@ -183,7 +183,7 @@ class CollisionComponent : public Component {
     if (retired_.load(std::memory_order_acquire) != nullptr) return;  // builder not done freeing
     Scene* next = ready_.exchange(nullptr, std::memory_order_acq_rel);
     if (!next) return;
-    if (current_) next->query->continue_from(*current_->query);
+    if (current_ && current_->query && next->query) next->query->continue_from(*current_->query);
     retired_.store(current_, std::memory_order_release);
     current_ = next;
   }
@@ -279,9 +279,9 @@ class CollisionComponent : public Component {
         }
       }
       std::unique_ptr<Scene> built;
-      if (changed && !parts_.empty()) {
+      if (changed) {
         try {
-          built = build(parts_);
+          built = parts_.empty() ? std::make_unique<Scene>() : build(parts_);  // empty: no scene
         } catch (const std::exception& e) {
           error = std::string("scene rebuild failed: ") + e.what();
         }

@@ -1,0 +1,148 @@
+// palpate::Collision as a component over loopback DDS: scene meshes arriving on the
+// SceneMesh topic (add, reject malformed, replace by revision, remove), ContactState per PSM
+// pose carrying that pose's stamp, and a bad scene file named in the configuration error.
+#include <palpate/component.hpp>
+#include <palpate/msgs.hpp>
+#include <palpate/stamp.hpp>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+using namespace palpate;
+using PoseStamped = geometry_msgs::msg::dds_::PoseStamped_;
+using ContactState = palpate_msgs::msg::dds_::ContactState_;
+using SceneMesh = palpate_msgs::msg::dds_::SceneMesh_;
+
+namespace {
+std::shared_ptr<dds::Participant> participant() {
+  static auto p = [] {
+    dds::ParticipantOptions o;
+    o.domain_id = 67;  // this test's own domain
+    return dds::Participant::create(o);
+  }();
+  return p;
+}
+std::shared_ptr<dds::QosConfig> qos() {
+  return std::make_shared<dds::QosConfig>(dds::QosConfig::load_file(std::string(PALPATE_SOURCE_DIR) + "/config/qos.yaml"));
+}
+ComponentContext context(const std::string& ns, const std::string& params) {
+  ComponentContext c;
+  c.type = "palpate::Collision";
+  c.name = "collision";
+  c.participant = participant();
+  c.qos = qos();
+  c.parameters = YAML::Load(params);
+  for (const char* port : {"psm_cp", "psm_cv", "scene_mesh", "contact", "scene"}) c.remap[port] = "/" + ns + "/" + port;
+  return c;
+}
+/// A 100 × 100 mm grid in z = 0 of frame K, 5 mm edges.
+SceneMesh plate(uint32_t revision, double z_offset) {
+  SceneMesh m;
+  m.id("plate");
+  m.revision(revision);
+  m.header().frame_id("PSM1_base");
+  m.pose().orientation().w(1);
+  m.pose().position().z(z_offset);
+  const int n = 20;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      geometry_msgs::msg::dds_::Point_ p;
+      p.x(-0.05 + 0.005 * i);
+      p.y(-0.05 + 0.005 * j);
+      m.mesh().vertices().push_back(p);
+    }
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const uint32_t a = j * (n + 1) + i, b = a + 1, c = a + n + 1, d = c + 1;
+      shape_msgs::msg::dds_::MeshTriangle_ t;
+      t.vertex_indices({a, b, d});
+      m.mesh().triangles().push_back(t);
+      t.vertex_indices({a, d, c});
+      m.mesh().triangles().push_back(t);
+    }
+  return m;
+}
+}  // namespace
+
+TEST(CollisionComponent, ScenesFromTopicsAddRejectReplaceAndRemove) {
+  auto comp = create_component(context("CT1", "{scene: '', strategy: nearest, radius: 0.015}"));
+  comp->configure();
+  comp->activate();
+  dds::Publisher<PoseStamped> pose(*participant(), "/CT1/psm_cp", qos()->profile("loop"));
+  dds::Publisher<SceneMesh> meshes(*participant(), "/CT1/scene_mesh", qos()->profile("scene"));
+  dds::Subscription<ContactState> contact(*participant(), "/CT1/contact", qos()->profile("loop"));
+  PoseStamped p;
+  p.pose().position().x(0.0012);
+  p.pose().position().y(-0.0031);
+  p.pose().position().z(0.010);  // the SPR centre 10 mm above z = 0: 5 mm deep into a plate there
+  p.pose().orientation().w(1);
+  int64_t stamp_ns = 1'700'000'000'000'000'000;
+  // Publishes poses until the newest contact satisfies pred (or 5 s pass).
+  const auto until = [&](auto pred) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (std::chrono::steady_clock::now() < end) {
+      set_time(p.header().stamp(), stamp_ns += 1'000'000);
+      pose.publish(p);
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      const auto c = contact.latest();
+      if (c.sample && pred(*c.sample)) return true;
+    }
+    return false;
+  };
+  ASSERT_TRUE(until([](const ContactState& c) { return !c.in_contact(); })) << "no ContactState without a scene";
+
+  meshes.publish(plate(1, 0.0));
+  ASSERT_TRUE(until([](const ContactState& c) { return c.in_contact(); })) << "the plate from the topic was not used";
+  {
+    const auto c = contact.latest();
+    EXPECT_NEAR(c.sample->penetration_depth(), 0.005, 1e-9);
+    EXPECT_NEAR(c.sample->normal().z(), 1.0, 1e-9);
+    EXPECT_EQ(c.sample->header().frame_id(), "PSM1_base");
+    EXPECT_EQ(c.sample->strategy(), "nearest");
+    EXPECT_GT(c.sample->contacts_total(), 0u);
+    EXPECT_LE(c.sample->contacts().size(), 16u);
+    // The stamp is the stamp of a pose we sent (the latest or one just before it).
+    const int64_t got = to_ns(c.sample->header().stamp());
+    EXPECT_LE(got, stamp_ns);
+    EXPECT_GT(got, stamp_ns - 200'000'000);
+    EXPECT_EQ((got - 1'700'000'000'000'000'000) % 1'000'000, 0) << "not one of our pose stamps";
+  }
+
+  SceneMesh bad = plate(2, -0.002);
+  bad.mesh().vertices()[7].y(NAN);
+  meshes.publish(bad);
+  ASSERT_TRUE(until([&](const ContactState&) { return comp->figures().last_error.find("rejected") != std::string::npos; }))
+      << comp->figures().last_error;
+  EXPECT_NE(comp->figures().last_error.find("not finite"), std::string::npos) << comp->figures().last_error;
+  EXPECT_NEAR(contact.latest().sample->penetration_depth(), 0.005, 1e-9) << "a rejected mesh must not replace the good one";
+
+  meshes.publish(plate(3, -0.002));  // the same id, newer revision, 2 mm lower
+  ASSERT_TRUE(until([](const ContactState& c) { return std::abs(c.penetration_depth() - 0.003) < 1e-9; }));
+
+  meshes.publish(plate(2, 0.004));  // an older revision: ignored
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  ASSERT_TRUE(until([](const ContactState& c) { return std::abs(c.penetration_depth() - 0.003) < 1e-9; }));
+
+  SceneMesh removal;
+  removal.id("plate");
+  removal.revision(4);
+  removal.pose().orientation().w(1);
+  meshes.publish(removal);
+  ASSERT_TRUE(until([](const ContactState& c) { return !c.in_contact(); })) << "an empty mesh removes the id";
+  comp->deactivate();
+}
+
+TEST(CollisionComponent, ABadSceneFileIsAConfigurationErrorNamingIt) {
+  auto comp = create_component(context("CT2", "{scene: config/scenes/missing.yaml}"));
+  try {
+    comp->configure();
+    FAIL() << "configured with a missing scene file";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("missing.yaml"), std::string::npos) << e.what();
+  }
+  auto bad_strategy = create_component(context("CT3", "{scene: '', strategy: average}"));
+  EXPECT_THROW(bad_strategy->configure(), std::exception);
+}

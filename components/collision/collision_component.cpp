@@ -9,13 +9,15 @@
 //                       the PSM pose's stamp, frame PSM1_base
 //   output  scene       /palpate/scene        palpate_msgs/SceneMesh (profile "scene"): every part
 //                       of the scene as loaded, for monitors and recorders
-//   rate    event-driven: one query per PSM pose, on the receive thread
+//   rate    event-driven: one query per PSM pose, on the component's query thread, always on
+//           the newest pose (a slow query never builds a backlog of stale poses)
 //   params  scene (file, relative to the repository; "" = meshes from topics only), radius [m],
 //           strategy, force_shading, friction [-], crease_deg [deg], max_contacts,
 //           publish_contacts, psm
 //
-// Threads: the pose callback is the loop path — it queries the current scene and publishes,
-// without allocating or locking. New meshes arrive on another callback, which only copies
+// Threads: the pose callback only wakes the query thread (a semaphore post); that thread is
+// the loop path — it takes the newest pose, queries the current scene and publishes, without
+// allocating or locking. New meshes arrive on another callback, which only copies
 // them to the builder thread; the builder validates, builds the BVH and the query buffers,
 // and hands the finished scene over through an atomic pointer. The loop picks it up at its
 // next pose (the proxy carries over) and hands the old one back for the builder to free.
@@ -33,14 +35,20 @@
 #include <mutex>
 #include <thread>
 
+#include <semaphore.h>
+
 namespace palpate {
 
 class CollisionComponent : public Component {
  public:
-  explicit CollisionComponent(const ComponentContext& c) : Component(c) {}
+  explicit CollisionComponent(const ComponentContext& c) : Component(c) { sem_init(&wake_query_, 0, 0); }
   ~CollisionComponent() override {
+    stop_query_.store(true);  // the query thread reads pose_sub_: stop it first
+    sem_post(&wake_query_);
+    if (query_thread_.joinable()) query_thread_.join();
     pose_sub_.reset();  // no callback may run into what follows
     mesh_sub_.reset();
+    sem_destroy(&wake_query_);
     stop_builder();
     delete current_;
     delete ready_.exchange(nullptr);
@@ -92,10 +100,13 @@ class CollisionComponent : public Component {
       current_ = build(parts_).release();
     }
     builder_ = std::thread([this] { run_builder(); });
+    query_thread_ = std::thread([this] { run_queries(); });
     mesh_sub_ = make_subscription<SceneMesh>("scene_mesh", "/palpate/scene_mesh", "scene",
                                              [this](const SceneMesh& m, const dds::SampleInfo&) { on_mesh(m); });
     pose_sub_ = make_subscription<PoseStamped>("psm_cp", "/" + psm_ + "/measured_cp", "loop",
-                                               [this](const PoseStamped& m, const dds::SampleInfo&) { on_pose(m); });
+                                               [this](const PoseStamped&, const dds::SampleInfo&) {
+                                                 sem_post(&wake_query_);
+                                               });
   }
 
   void on_activate() override {
@@ -132,6 +143,17 @@ class CollisionComponent : public Component {
   }
 
   // ---- loop path: one query per PSM pose, no allocation, no lock -----------------------
+  void run_queries() {
+    while (!stop_query_.load()) {
+      sem_wait(&wake_query_);
+      while (sem_trywait(&wake_query_) == 0) {  // several poses arrived: only the newest counts
+      }
+      if (stop_query_.load()) break;
+      const dds::Latest<PoseStamped> l = pose_sub_->latest();
+      if (l.fresh) on_pose(*l.sample);
+    }
+  }
+
   void on_pose(const PoseStamped& m) {
     if (state() != LifecycleState::active) return;
     take_new_scene();
@@ -355,6 +377,9 @@ class CollisionComponent : public Component {
   std::unique_ptr<dds::Subscription<TwistStamped>> cv_sub_;
   std::unique_ptr<dds::Subscription<SceneMesh>> mesh_sub_;
   std::unique_ptr<dds::Subscription<PoseStamped>> pose_sub_;
+  sem_t wake_query_;
+  std::atomic<bool> stop_query_{false};
+  std::thread query_thread_;
 };
 
 }  // namespace palpate

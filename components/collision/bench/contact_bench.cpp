@@ -19,6 +19,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -324,6 +325,7 @@ struct Metrics {
   size_t samples = 0, lost = 0, truncated = 0;
   double contacts_median = NAN;
   double us_median = NAN, us_p99 = NAN, us_max = NAN;
+  double cpu_us_p99 = NAN;  // CPU time: tells the code's own tail from preemption by other load
 };
 
 Metrics run(const SceneModel& scene, const Variant& variant, const std::vector<PathSample>& path) {
@@ -332,20 +334,25 @@ Metrics run(const SceneModel& scene, const Variant& variant, const std::vector<P
   o.strategy = variant.strategy;
   o.force_shading = variant.force_shading;
   SprQuery q(scene, o);
-  std::vector<double> err_deg, us, contacts;
+  std::vector<double> err_deg, us, cpu_us, contacts;
   err_deg.reserve(path.size());
+  cpu_us.reserve(path.size());
   us.reserve(path.size());
   contacts.reserve(path.size());
   Metrics m;
   double depth_min = INFINITY, depth_max = -INFINITY, depth_sum = 0;
   Vector3d last_n = Vector3d::Zero();
   for (const PathSample& s : path) {
+    // The CPU clock outside the wall clock, so it does not inflate the wall-clock figure.
+    const std::clock_t c0 = std::clock();
     const auto t0 = std::chrono::steady_clock::now();
     const ContactResult& r = q.query(s.p_SoT_S, s.v_T_S);
     const auto t1 = std::chrono::steady_clock::now();
+    const std::clock_t c1 = std::clock();
     if (!s.measured) continue;
     ++m.samples;
     us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    cpu_us.push_back(1e6 * static_cast<double>(c1 - c0) / CLOCKS_PER_SEC);
     contacts.push_back(static_cast<double>(r.contacts));
     if (r.truncated) ++m.truncated;
     if (!r.in_contact) {
@@ -369,6 +376,7 @@ Metrics run(const SceneModel& scene, const Variant& variant, const std::vector<P
   m.us_median = percentile(us, 0.5);
   m.us_p99 = percentile(us, 0.99);
   m.us_max = percentile(us, 1.0);
+  m.cpu_us_p99 = percentile(cpu_us, 0.99);
   return m;
 }
 
@@ -409,13 +417,14 @@ void fidelity(const std::vector<double>& edges_m, Output& out, Targets (&targets
   out("## Fidelity: sliding at depth d = 3 mm, r = 15 mm, 50 mm/s, 1 ms samples, 1 s measured\n\n");
   out("Direction error: angle between the result's normal and the analytic normal. Δn: largest change of the "
       "normal between consecutive in-contact samples. Ripple: (max − min depth)/d. No contact: sliding samples "
-      "of 1000 without contact (left out of the other columns).\n\n");
+      "of 1000 without contact (left out of the other columns). Truncated: sliding samples whose FCL gather hit "
+      "max_contacts = 4096 (FCL then keeps an arbitrary subset, in tree order).\n\n");
   for (const Surface* surface : surfaces) {
     out(fmt("### %s\n\n", surface->name()));
     out(surface->description() + "\n\n");
     out("| edge (mm) | triangles | strategy | dir. error median (°) | dir. error max (°) | max Δn per 1 ms (°) | "
-        "ripple (%) | mean depth (mm) | no contact |\n");
-    out("|---|---|---|---|---|---|---|---|---|\n");
+        "ripple (%) | mean depth (mm) | no contact | truncated |\n");
+    out("|---|---|---|---|---|---|---|---|---|---|\n");
     for (double edge_m : edges_m) {
       std::cerr << "fidelity: " << surface->name() << " at " << edge_m * 1e3 << " mm\n";
       TriangleMesh mesh = surface->mesh(edge_m);
@@ -426,9 +435,9 @@ void fidelity(const std::vector<double>& edges_m, Output& out, Targets (&targets
       const std::vector<PathSample> path = make_path(*surface, kSlide_s);
       for (size_t v = 0; v < std::size(kVariants); ++v) {
         const Metrics m = run(scene, kVariants[v], path);
-        out(fmt("| %g | %zu | %s | %.3f | %.3f | %.3f | %.2f | %.4f | %zu |\n", edge_m * 1e3,
+        out(fmt("| %g | %zu | %s | %.3f | %.3f | %.3f | %.2f | %.4f | %zu | %zu |\n", edge_m * 1e3,
                 scene.mesh().triangles.size(), kVariants[v].label, m.err_median_deg, m.err_max_deg, m.step_max_deg,
-                m.ripple_pct, m.depth_mean_m * 1e3, m.lost));
+                m.ripple_pct, m.depth_mean_m * 1e3, m.lost, m.truncated));
         const int slot = v == kBaseline ? 0 : v == kBest ? 1 : -1;
         if (slot >= 0 && edge_m <= 0.005 + 1e-9) {
           const std::string at = fmt("%s, %g mm", surface->name(), edge_m * 1e3);
@@ -448,11 +457,12 @@ void fidelity(const std::vector<double>& edges_m, Output& out, Targets (&targets
 void speed(const std::vector<int>& targets_tri, Output& out, Targets (&targets)[2]) {
   const Sphere sphere;
   out("## Speed: sliding on a sphere R = 50 mm (same path, 2 s = 2000 queries timed)\n\n");
-  out("Query time: std::chrono::steady_clock around each SprQuery::query. Contacts: FCL contacts per query "
-      "(median); truncated: queries that hit max_contacts = 4096.\n\n");
-  out("| triangles | edge (mm) | SceneModel build (ms) | strategy | median (µs) | p99 (µs) | max (µs) | contacts | "
-      "truncated | dir. error max (°) | no contact |\n");
-  out("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  out("Query time: std::chrono::steady_clock around each SprQuery::query (median, p99, max); CPU p99: the same "
+      "queries' process CPU time (std::clock), which other load on the machine does not inflate. Contacts: "
+      "ContactResult::contacts per query (median); truncated: queries whose FCL gather hit max_contacts = 4096.\n\n");
+  out("| triangles | edge (mm) | SceneModel build (ms) | strategy | median (µs) | p99 (µs) | max (µs) | CPU p99 (µs) | "
+      "contacts | truncated | dir. error max (°) | no contact |\n");
+  out("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   const std::vector<PathSample> path = make_path(sphere, kSpeedSlide_s);
   for (int n_tri : targets_tri) {
     // A UV sphere with S slices has 2·S·(S/2 − 1) triangles: pick S closest to the target.
@@ -468,9 +478,9 @@ void speed(const std::vector<int>& targets_tri, Output& out, Targets (&targets)[
     const double edge_mm = 2 * M_PI * Sphere::kR_m / slices * 1e3;
     for (size_t v = 0; v < std::size(kVariants); ++v) {
       const Metrics m = run(scene, kVariants[v], path);
-      out(fmt("| %zu | %.2f | %.0f | %s | %.1f | %.1f | %.1f | %.0f | %zu | %.3f | %zu |\n",
+      out(fmt("| %zu | %.2f | %.0f | %s | %.1f | %.1f | %.1f | %.1f | %.0f | %zu | %.3f | %zu |\n",
               scene.mesh().triangles.size(), edge_mm, build_ms, kVariants[v].label, m.us_median, m.us_p99, m.us_max,
-              m.contacts_median, m.truncated, m.err_max_deg, m.lost));
+              m.cpu_us_p99, m.contacts_median, m.truncated, m.err_max_deg, m.lost));
       if (n_tri == 100000 && (v == kBaseline || v == kBest)) targets[v == kBaseline ? 0 : 1].p99_100k_us = m.us_p99;
     }
   }
@@ -561,6 +571,12 @@ int main(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     Output out;
     out(fmt("# palpate_contact_bench%s\n\n", quick ? " --quick" : ""));
+    {
+      // Timings depend on what else runs: record the load the run started under.
+      std::ifstream loadavg("/proc/loadavg");
+      double load1 = NAN;
+      if (loadavg >> load1) out(fmt("Load average (1 min) at start: %.2f.\n\n", load1));
+    }
     Targets targets[2];  // [0] paper_average, [1] proxy + force_shading
     const std::vector<double> edges_m =
         quick ? std::vector<double>{0.002, 0.005} : std::vector<double>{0.0005, 0.001, 0.002, 0.005, 0.01};

@@ -74,6 +74,7 @@ struct SceneModelImpl {
   std::vector<std::array<Eigen::Vector3d, 3>> corner_normal; // unit, shading normals of each corner
   std::vector<std::array<bool, 3>> edge_smooth;              // both faces within the crease angle
   std::vector<bool> vertex_smooth;                           // every edge at the vertex smooth
+  std::vector<Eigen::Vector4d> bound;  // per triangle: bounding sphere centre (xyz) and radius (w)
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   double extent = 0;  // half the bounding box diagonal
 };
@@ -135,6 +136,13 @@ SceneModel::SceneModel(TriangleMesh mesh, double crease_deg) : impl_(std::make_u
         if (s.face_normal[g].dot(s.face_normal[t]) >= cos_crease) sum += corner_angle(s.mesh, T[g], c) * s.face_normal[g];
       s.corner_normal[t][k] = sum.norm() > 1e-12 ? Eigen::Vector3d(sum.normalized()) : s.face_normal[t];
     }
+  s.bound.resize(nt);
+  for (size_t t = 0; t < nt; ++t) {
+    const Eigen::Vector3d c = (V[T[t](0)] + V[T[t](1)] + V[T[t](2)]) / 3;
+    double rad = 0;
+    for (int k = 0; k < 3; ++k) rad = std::max(rad, (V[T[t](k)] - c).norm());
+    s.bound[t] << c, rad;
+  }
   Eigen::Vector3d lo = V[0], hi = V[0];
   for (const auto& v : V) {
     lo = lo.cwiseMin(v);
@@ -293,6 +301,11 @@ struct SprQueryImpl {
     const auto& V = s->mesh.vertices;
     const double dd = d.dot(d);
     for (int t : candidates) {
+      // Cull: the segment never comes within r of the triangle's bounding sphere.
+      const Eigen::Vector4d& b = s->bound[t];
+      const Eigen::Vector3d w = b.head<3>() - c0;
+      const double along = dd > 0 ? std::clamp(w.dot(d) / dd, 0.0, 1.0) : 0.0;
+      if ((w - along * d).squaredNorm() > (r + b(3)) * (r + b(3))) continue;
       const Eigen::Vector3i& f = s->mesh.triangles[t];
       const Eigen::Vector3d& a = V[f(0)];
       const Eigen::Vector3d& n = s->face_normal[t];
@@ -444,6 +457,7 @@ const ContactResult& SprQuery::query(const Eigen::Vector3d& p, const Eigen::Vect
       // tangent plane of a curved surface lifts the proxy off it (the plane's sag), so start
       // again from there towards the target until it rests touching (or reaches the target).
       for (int round = 0; round < 4; ++round) {
+        const Eigen::Vector3d round_start = x;
         Eigen::Vector3d goal = target;
         Eigen::Vector3d planes[3];
         int n_planes = 0;
@@ -482,6 +496,7 @@ const ContactResult& SprQuery::query(const Eigen::Vector3d& p, const Eigen::Vect
         }
         if (n_planes == 0 || (x - target).norm() < 1e-12) break;  // reached the target freely
         if (q.nearest(x).distance <= rad + 2e-6) break;            // resting on the surface
+        if ((x - round_start).norm() < 1e-9) break;                // stuck: nothing to gain
       }
       // Still lifted off (rounds that cycle between two creased features): go straight
       // towards the target until the first touch, so the proxy always rests on the surface.

@@ -64,3 +64,7 @@ target_link_libraries(test_collision_component PRIVATE palpate_framework GTest::
                       -Wl,--no-as-needed ${palpate_component_libs} -Wl,--as-needed)
 add_test(NAME slave.collision_component COMMAND test_collision_component)
 set_tests_properties(slave.collision_component PROPERTIES TIMEOUT 120)
+
+add_test(NAME graph.bringup_graphs
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/graph/test_bringup_graphs.py $<TARGET_FILE:palpate_container>)
+set_tests_properties(graph.bringup_graphs PROPERTIES TIMEOUT 180)

@@ -1,0 +1,39 @@
+#!/usr/bin/python3
+"""Every graph file in bringup/ validates, and every process in it configures and activates
+its components (run for a second on this test's own domain, then stopped cleanly).
+
+usage: test_bringup_graphs.py CONTAINER
+"""
+import glob
+import os
+import subprocess
+import sys
+import unittest
+
+import yaml
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CONTAINER = None
+DOMAIN = 68
+
+
+class BringupGraphs(unittest.TestCase):
+    def test_every_graph_validates_and_every_process_starts(self):
+        graphs = sorted(glob.glob(os.path.join(ROOT, "bringup", "*.yaml")))
+        self.assertGreaterEqual(len(graphs), 4)
+        for g in graphs:
+            check = subprocess.run([os.path.join(ROOT, "bringup", "launch"), "--check", g], capture_output=True, text=True)
+            self.assertEqual(check.returncode, 0, f"{g}: {check.stdout}{check.stderr}")
+            doc = yaml.safe_load(open(g))
+            for p in doc["processes"]:
+                if "components" not in p:
+                    continue
+                r = subprocess.run([CONTAINER, "--graph", g, "--process", p["name"], "--domain", str(DOMAIN),
+                                    "--duration", "1"], capture_output=True, text=True, timeout=60, cwd=ROOT)
+                self.assertEqual(r.returncode, 0, f"{g} process {p['name']}: {r.stdout}{r.stderr}")
+                self.assertIn("active", r.stdout + r.stderr, f"{g} process {p['name']}")
+
+
+if __name__ == "__main__":
+    CONTAINER = sys.argv.pop(1)
+    unittest.main(verbosity=2)

@@ -1,0 +1,78 @@
+// PointCloud2 layouts → xyz points, and point clouds → scene meshes (PCL). No DDS: the
+// component passes the message's fields in a CloudView, so a test or a file player can too.
+//
+// Accepted: organized (height > 1) and unorganized clouds; x, y, z as FLOAT32 or FLOAT64 at
+// any offsets, with any other fields; little-endian, or big-endian on a big-endian host.
+// Everything else is a CloudError naming what is wrong.
+#pragma once
+
+#include <palpate/spr_collision.hpp>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace palpate::perception {
+
+class CloudError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// PointField datatypes (sensor_msgs/PointField).
+enum : uint8_t { INT8 = 1, UINT8, INT16, UINT16, INT32, UINT32, FLOAT32, FLOAT64 };
+
+struct CloudField {
+  std::string name;
+  uint32_t offset = 0;
+  uint8_t datatype = 0;
+  uint32_t count = 1;
+};
+
+struct CloudView {
+  uint32_t height = 0, width = 0, point_step = 0, row_step = 0;
+  bool is_bigendian = false;
+  std::vector<CloudField> fields;
+  const uint8_t* data = nullptr;
+  size_t size = 0;
+};
+
+struct XyzLayout {
+  uint32_t offset[3] = {0, 0, 0};
+  bool f64 = false;  ///< all three FLOAT64 (else all FLOAT32)
+};
+
+/// Throws CloudError: no points, missing x/y/z, mixed or non-float x/y/z types, a field
+/// running past point_step, row_step < width·point_step, data size ≠ height·row_step,
+/// big-endian data on a little-endian host.
+XyzLayout check_layout(const CloudView& cloud);
+
+/// The points, organized as in the message (width × height); non-finite → NaN. Reuses `out`.
+void extract_xyz(const CloudView& cloud, const XyzLayout& layout, pcl::PointCloud<pcl::PointXYZ>& out);
+
+struct MeshingOptions {
+  bool crop = false;
+  Eigen::Vector3f crop_min = Eigen::Vector3f::Constant(-1), crop_max = Eigen::Vector3f::Constant(1);  ///< sensor frame (m)
+  double voxel_m = 0;          ///< unorganized: voxel grid leaf (0 = off)
+  int outlier_k = 0;           ///< unorganized: statistical outlier removal neighbours (0 = off)
+  double outlier_std = 1.0;
+  int organized_step = 1;      ///< organized: mesh every n-th pixel (OrganizedFastMesh pixel step)
+  double max_edge_m = 0.01;    ///< organized: drop triangles with a longer edge (depth jumps)
+  double greedy_radius_m = 0.01;  ///< unorganized: greedy projection search radius
+};
+
+struct StageTimes {
+  double filter_s = 0, mesh_s = 0, clean_s = 0;
+};
+
+/// Meshes a cloud in the sensor frame: organized → OrganizedFastMesh (triangles), else
+/// filters + normals + greedy projection. NaN vertices and the triangles that use them are
+/// removed. Throws CloudError if nothing is left.
+collision::TriangleMesh mesh_cloud(const pcl::PointCloud<pcl::PointXYZ>& cloud, const MeshingOptions& options,
+                                   StageTimes* times = nullptr);
+
+}  // namespace palpate::perception

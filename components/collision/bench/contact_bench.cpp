@@ -5,7 +5,8 @@
 // 50 mm/s with one query per 1 ms sample, its centre held at analytic_point + (r − d)·n.
 // The ideal answer is known at every sample (normal n, depth d), so each strategy's normal
 // and depth can be scored against it. Speed: query times on spheres of 1k … 1M triangles.
-// Markdown tables go to stdout (and to --out FILE); then a check of the targets.
+// Then a press past r into a plane (what happens once the centre is inside the surface).
+// Markdown tables go to stdout (and to --out FILE), the check of the targets last.
 //
 // Usage: palpate_contact_bench [--quick] [--out FILE]
 // Exit status: 0 whatever the PASS/FAIL of the targets (a benchmark, not a test); 1 on an
@@ -22,6 +23,7 @@
 #include <ctime>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -397,7 +399,7 @@ struct Worst {
 
 struct Targets {
   Worst err_median, err_max, step_max, ripple, lost;
-  double p99_100k_us = NAN;
+  double p99_100k_us = NAN, cpu_p99_100k_us = NAN;
 };
 
 struct Output {
@@ -481,7 +483,11 @@ void speed(const std::vector<int>& targets_tri, Output& out, Targets (&targets)[
       out(fmt("| %zu | %.2f | %.0f | %s | %.1f | %.1f | %.1f | %.1f | %.0f | %zu | %.3f | %zu |\n",
               scene.mesh().triangles.size(), edge_mm, build_ms, kVariants[v].label, m.us_median, m.us_p99, m.us_max,
               m.cpu_us_p99, m.contacts_median, m.truncated, m.err_max_deg, m.lost));
-      if (n_tri == 100000 && (v == kBaseline || v == kBest)) targets[v == kBaseline ? 0 : 1].p99_100k_us = m.us_p99;
+      if (n_tri == 100000 && (v == kBaseline || v == kBest)) {
+        Targets& t = targets[v == kBaseline ? 0 : 1];
+        t.p99_100k_us = m.us_p99;
+        t.cpu_p99_100k_us = m.cpu_us_p99;
+      }
     }
   }
   out("\n");
@@ -531,7 +537,9 @@ void check(const Targets (&t)[2], bool quick, Output& out) {
   out("| target | proxy + force_shading | | paper_average (baseline) | |\n|---|---|---|---|---|\n");
   const auto row = [&](const char* what, const Worst Targets::*field, double limit, const char* unit, int digits) {
     const auto cell = [&](const Worst& w) {
-      return fmt("%.*f%s (%s) | %s", digits, w.value, unit, w.where.c_str(), w.value <= limit ? "PASS" : "FAIL");
+      // A worst of 0 is everywhere, not at the first run that had it.
+      return fmt("%.*f%s (%s) | %s", digits, w.value, unit, w.value > 0 ? w.where.c_str() : "every run",
+                 w.value <= limit ? "PASS" : "FAIL");
     };
     out(fmt("| %s | %s | %s |\n", what, cell(t[1].*field).c_str(), cell(t[0].*field).c_str()));
   };
@@ -540,11 +548,12 @@ void check(const Targets (&t)[2], bool quick, Output& out) {
   row("largest change per 1 ms sample ≤ 2°", &Targets::step_max, 2, "°", 3);
   row("magnitude ripple ≤ 5 %", &Targets::ripple, 5, " %", 2);
   row("samples without contact = 0", &Targets::lost, 0, "", 0);
-  const auto p99 = [](double us) {
-    return std::isnan(us) ? std::string("not run | -") : fmt("%.1f µs | %s", us, us <= 50 ? "PASS" : "FAIL");
+  const auto p99 = [](const Targets& x) {
+    return std::isnan(x.p99_100k_us) ? std::string("not run | -")
+                                     : fmt("%.1f µs (CPU %.1f µs) | %s", x.p99_100k_us, x.cpu_p99_100k_us,
+                                           x.p99_100k_us <= 50 ? "PASS" : "FAIL");
   };
-  out(fmt("| query p99 ≤ 50 µs at 100k triangles | %s | %s |\n\n", p99(t[1].p99_100k_us).c_str(),
-          p99(t[0].p99_100k_us).c_str()));
+  out(fmt("| query p99 ≤ 50 µs at 100k triangles | %s | %s |\n\n", p99(t[1]).c_str(), p99(t[0]).c_str()));
 }
 
 int usage(const char* argv0, int status) {
@@ -568,6 +577,12 @@ int main(int argc, char** argv) {
     else return usage(argv[0], 2);
   }
   try {
+    // Open --out first: a bad path fails now, not after minutes of measuring.
+    std::ofstream file;
+    if (!out_path.empty()) {
+      file.open(out_path);
+      if (!file) throw std::runtime_error("cannot write " + out_path);
+    }
     const auto t0 = std::chrono::steady_clock::now();
     Output out;
     out(fmt("# palpate_contact_bench%s\n\n", quick ? " --quick" : ""));
@@ -587,11 +602,10 @@ int main(int argc, char** argv) {
     deep_press(out);
     check(targets, quick, out);
     out(fmt("Run time %.0f s.\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
-    if (!out_path.empty()) {
-      std::ofstream f(out_path);
-      f << out.markdown;
-      f.close();
-      if (!f) throw std::runtime_error("cannot write " + out_path);
+    if (file.is_open()) {
+      file << out.markdown;
+      file.close();
+      if (!file) throw std::runtime_error("cannot write " + out_path);
     }
   } catch (const std::exception& e) {
     std::cerr << "palpate_contact_bench: " << e.what() << "\n";

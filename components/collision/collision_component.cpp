@@ -76,7 +76,7 @@ class CollisionComponent : public Component {
     options_.force_shading = params().declare_bool("force_shading", true, "proxy: interpolated normals on smooth parts");
     options_.friction = params().declare("friction", 0.0, "", 0, 2, "proxy: Coulomb friction coefficient");
     crease_deg_ = params().declare("crease_deg", 30, "deg", 0, 180, "faces meeting at more than this are a sharp edge");
-    options_.max_contacts = params().declare_int("max_contacts", 4096, "", 1, 1 << 20, "FCL contacts kept per query");
+    options_.max_contacts = params().declare_int("max_contacts", 16384, "", 1, 1 << 20, "FCL contacts kept per query");
     const int publish = params().declare_int("publish_contacts", 16, "", 0, 1024, "raw contacts copied into ContactState");
     psm_ = params().declare_string("psm", "PSM1", "CRTK namespace of the slave arm");
 

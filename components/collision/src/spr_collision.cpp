@@ -230,6 +230,7 @@ struct SprQueryImpl {
   bool proxy_touching = false;
   Eigen::Vector3d proxy = Eigen::Vector3d::Zero();
   Eigen::Vector3d tangential = Eigen::Vector3d::Zero();  // friction deflection of the last query
+  Eigen::Vector3d last_normal = Eigen::Vector3d::UnitZ();  // geometric normal at the proxy, last query
   // paper_plane trail (ring buffer)
   std::vector<Eigen::Vector3d> trail;
   int trail_n = 0, trail_head = 0;
@@ -257,6 +258,45 @@ struct SprQueryImpl {
       rc.triangle = k.b1;
       rc.part = s->mesh.part.empty() ? 0 : s->mesh.part[k.b1];
       contacts.push_back(rc);
+    }
+    return candidates.size();
+  }
+
+  /// The proxy's gather: every triangle within R of c, walking FCL's OBB tree with an exact
+  /// sphere–box test and an exact sphere–triangle test. FCL's own collide() bounds the sphere
+  /// by a box (a 2R cube reaches √3·R) and tests every leaf in it: on a 1 mm mesh that is
+  /// ~15× more triangles than touch the sphere, ~200 µs per query at 100k triangles.
+  size_t gather_sphere(const Eigen::Vector3d& c, double R, bool& truncated) {
+    candidates.clear();
+    truncated = false;
+    const auto& bvh = *s->bvh;
+    int stack[256];
+    int top = 0;
+    stack[top++] = 0;
+    const double R2 = R * R;
+    while (top > 0) {
+      const auto& node = bvh.getBV(stack[--top]);
+      const fcl::OBBd& b = node.bv;
+      const Eigen::Vector3d d = b.axis.transpose() * (c - b.To);
+      const Eigen::Vector3d q = d.cwiseMax(-b.extent).cwiseMin(b.extent);
+      if ((d - q).squaredNorm() > R2) continue;
+      if (node.isLeaf()) {
+        const int t = node.primitiveId();
+        const Eigen::Vector3i& f = s->mesh.triangles[t];
+        int feature;
+        const Eigen::Vector3d cp = closest_on_triangle(c, s->mesh.vertices[f(0)], s->mesh.vertices[f(1)], s->mesh.vertices[f(2)], feature);
+        if ((c - cp).squaredNorm() > R2) continue;
+        if (candidates.size() == candidates.capacity()) {
+          truncated = true;  // (never grow on the loop)
+          break;
+        }
+        candidates.push_back(t);
+      } else if (top + 2 <= 256) {
+        stack[top++] = node.leftChild();
+        stack[top++] = node.rightChild();
+      } else {
+        truncated = true;
+      }
     }
     return candidates.size();
   }
@@ -409,6 +449,7 @@ void SprQuery::continue_from(const SprQuery& previous) {
   const SprQueryImpl& p = *previous.impl_;
   q.have_proxy = p.have_proxy;
   q.proxy_touching = p.proxy_touching;
+  q.last_normal = p.last_normal;
   q.proxy = p.proxy;
   q.clear_trail();
   for (int i = 0; i < p.trail_n && i < static_cast<int>(q.trail.size()); ++i) {
@@ -430,7 +471,7 @@ const ContactResult& SprQuery::query(const Eigen::Vector3d& p, const Eigen::Vect
       // First pose: start the proxy at the tip, pushed out if the tip already overlaps.
       q.have_proxy = true;
       q.proxy = p;
-      if (q.gather(p, rad, contacts_, r.truncated) > 0) {
+      if (q.gather_sphere(p, rad, r.truncated) > 0) {
         const Nearest n = q.nearest(p);
         const Eigen::Vector3d dvec = p - n.point;
         const bool inside = dvec.dot(q.pseudonormal(n)) < 0;
@@ -445,67 +486,86 @@ const ContactResult& SprQuery::query(const Eigen::Vector3d& p, const Eigen::Vect
     const int substeps = std::clamp(static_cast<int>(std::ceil(L / (4 * rad))), 1, 8);
     size_t found = 0;
     for (int k = 0; k < substeps; ++k) {
+      const Eigen::Vector3d start = x;
       const Eigen::Vector3d target = x + (p - x) / (substeps - k);
-      const double reach = (target - x).norm();
-      // Sliding never takes the proxy farther from where it starts than `reach`.
-      found = q.gather(x, rad + 2 * reach + 1e-4, contacts_, r.truncated);
-      if (found == 0) {
-        x = target;
-        continue;
-      }
-      // Rounds: slide on up to three planes tangent where the sphere touched; sliding on a
-      // tangent plane of a curved surface lifts the proxy off it (the plane's sag), so start
-      // again from there towards the target until it rests touching (or reaches the target).
-      for (int round = 0; round < 4; ++round) {
-        const Eigen::Vector3d round_start = x;
-        Eigen::Vector3d goal = target;
-        Eigen::Vector3d planes[3];
-        int n_planes = 0;
-        for (int pass = 0; pass < 4; ++pass) {
-          const Eigen::Vector3d d = goal - x;
-          const double len = d.norm();
-          if (len < 1e-12) break;
+      const Eigen::Vector3d step = target - x;
+      const double reach = step.norm();
+      // Sliding never takes the proxy farther from where it starts than `reach`; resting on a
+      // surface it mostly moves along it. Gather first for the tangential part only (far fewer
+      // triangles on fine meshes, and no truncation), and again for the whole reach if the
+      // proxy got out of that ball.
+      const double full = rad + 2 * reach + 1e-4;
+      double R = full;
+      if (q.proxy_touching) R = std::min(full, rad + (step - step.dot(q.last_normal) * q.last_normal).norm() + 5e-4);
+      for (int attempt = 0; attempt < 2; ++attempt, R = full) {
+        x = start;
+        double excursion = 0;
+        const auto moved = [&] { excursion = std::max(excursion, (x - start).norm()); };
+        found = q.gather_sphere(x, R, r.truncated);
+        if (found == 0) {
+          if (R < full) continue;  // nothing near: the small ball cannot tell, look wider
+          x = target;
+          break;
+        }
+        // Rounds: slide on up to three planes tangent where the sphere touched; sliding on a
+        // tangent plane of a curved surface lifts the proxy off it (the plane's sag), so start
+        // again from there towards the target until it rests touching (or reaches the target).
+        for (int round = 0; round < 4; ++round) {
+          const Eigen::Vector3d round_start = x;
+          Eigen::Vector3d goal = target;
+          Eigen::Vector3d planes[3];
+          int n_planes = 0;
+          for (int pass = 0; pass < 4; ++pass) {
+            const Eigen::Vector3d d = goal - x;
+            const double len = d.norm();
+            if (len < 1e-12) break;
+            Eigen::Vector3d touch;
+            const double t = q.sweep(x, d, rad, touch);
+            if (t > 1) {
+              x = goal;
+              moved();
+              break;
+            }
+            x += std::max(0.0, t - 1e-7 / len) * d;  // stop just short of the surface
+            moved();
+            if (n_planes == 3) break;                 // a corner: stay
+            const Eigen::Vector3d dn = x - touch;
+            planes[n_planes++] = dn.norm() > 1e-12 ? Eigen::Vector3d(dn.normalized()) : Eigen::Vector3d(-d.normalized());
+            // Slide: the goal projected on the constraint planes (Zilles & Salisbury).
+            const auto onto = [&](const Eigen::Vector3d& g, const Eigen::Vector3d& m) {
+              const double s = (g - x).dot(m);
+              return s < 0 ? Eigen::Vector3d(g - s * m) : g;
+            };
+            if (n_planes == 1) {
+              goal = onto(goal, planes[0]);
+            } else if (n_planes == 2) {
+              const Eigen::Vector3d g2 = onto(goal, planes[1]);
+              if ((g2 - x).dot(planes[0]) >= -1e-12) {
+                goal = g2;
+              } else {
+                const Eigen::Vector3d line = planes[0].cross(planes[1]);
+                goal = line.norm() > 1e-9 ? Eigen::Vector3d(x + (goal - x).dot(line.normalized()) * line.normalized()) : g2;
+              }
+            } else {
+              goal = x;
+            }
+          }
+          if (n_planes == 0 || (x - target).norm() < 1e-12) break;  // reached the target freely
+          if (q.nearest(x).distance <= rad + 2e-6) break;            // resting on the surface
+          if ((x - round_start).norm() < 1e-9) break;                // stuck: nothing to gain
+        }
+        // Still lifted off (rounds that cycle between two creased features): go straight
+        // towards the target until the first touch, so the proxy always rests on the surface.
+        const Eigen::Vector3d d = target - x;
+        const double len = d.norm();
+        if (len > 1e-12 && q.nearest(x).distance > rad + 2e-6) {
           Eigen::Vector3d touch;
           const double t = q.sweep(x, d, rad, touch);
-          if (t > 1) {
-            x = goal;
-            break;
-          }
-          x += std::max(0.0, t - 1e-7 / len) * d;  // stop just short of the surface
-          if (n_planes == 3) break;                 // a corner: stay
-          const Eigen::Vector3d dn = x - touch;
-          planes[n_planes++] = dn.norm() > 1e-12 ? Eigen::Vector3d(dn.normalized()) : Eigen::Vector3d(-d.normalized());
-          // Slide: the goal projected on the constraint planes (Zilles & Salisbury).
-          const auto onto = [&](const Eigen::Vector3d& g, const Eigen::Vector3d& m) {
-            const double s = (g - x).dot(m);
-            return s < 0 ? Eigen::Vector3d(g - s * m) : g;
-          };
-          if (n_planes == 1) {
-            goal = onto(goal, planes[0]);
-          } else if (n_planes == 2) {
-            const Eigen::Vector3d g2 = onto(goal, planes[1]);
-            if ((g2 - x).dot(planes[0]) >= -1e-12) {
-              goal = g2;
-            } else {
-              const Eigen::Vector3d line = planes[0].cross(planes[1]);
-              goal = line.norm() > 1e-9 ? Eigen::Vector3d(x + (goal - x).dot(line.normalized()) * line.normalized()) : g2;
-            }
-          } else {
-            goal = x;
-          }
+          x = t > 1 ? target : Eigen::Vector3d(x + std::max(0.0, t - 1e-7 / len) * d);
+          moved();
         }
-        if (n_planes == 0 || (x - target).norm() < 1e-12) break;  // reached the target freely
-        if (q.nearest(x).distance <= rad + 2e-6) break;            // resting on the surface
-        if ((x - round_start).norm() < 1e-9) break;                // stuck: nothing to gain
-      }
-      // Still lifted off (rounds that cycle between two creased features): go straight
-      // towards the target until the first touch, so the proxy always rests on the surface.
-      const Eigen::Vector3d d = target - x;
-      const double len = d.norm();
-      if (len > 1e-12 && q.nearest(x).distance > rad + 2e-6) {
-        Eigen::Vector3d touch;
-        const double t = q.sweep(x, d, rad, touch);
-        x = t > 1 ? target : Eigen::Vector3d(x + std::max(0.0, t - 1e-7 / len) * d);
+
+        if (excursion + rad + 1e-5 <= R || R >= full) break;
       }
     }
     // Contact at the proxy: the last gather covered every point within r of where the proxy
@@ -556,6 +616,7 @@ const ContactResult& SprQuery::query(const Eigen::Vector3d& p, const Eigen::Vect
     q.tangential = options_.friction > 0 ? Eigen::Vector3d((x - p) - (x - p).dot(n_geom) * n_geom)
                                          : Eigen::Vector3d::Zero();
     q.proxy_touching = true;
+    q.last_normal = n_geom;
     r.proxy = x;
     r.surface_point = n.point;
     if (depth > 0) {

@@ -86,7 +86,7 @@ class SceneModel {
 struct SprOptions {
   double radius = 0.015;                 ///< SPR radius r (m); the paper uses 15 mm
   Strategy strategy = Strategy::proxy;
-  size_t max_contacts = 4096;            ///< FCL contacts kept per query (more: truncated)
+  size_t max_contacts = 16384;           ///< FCL contacts kept per query (more: truncated)
   bool force_shading = true;             ///< proxy: interpolate corner normals on smooth parts
   double friction = 0;                   ///< proxy: Coulomb μ (0: frictionless)
   int plane_points = 16;                 ///< paper_plane: contact points the plane is grown from
@@ -119,7 +119,7 @@ class SprQuery {
  public:
   /// Allocates everything a query needs (FCL's contact vector is grown here, once).
   SprQuery(const SceneModel& scene, const SprOptions& options);
-  SprQuery(const SceneModel& scene, double radius, Strategy strategy, size_t max_contacts = 4096);
+  SprQuery(const SceneModel& scene, double radius, Strategy strategy, size_t max_contacts = 16384);
   ~SprQuery();
   /// p_SoT_S: SPR centre (tool tip); v_T_S: its velocity. No allocation.
   const ContactResult& query(const Eigen::Vector3d& p_SoT_S, const Eigen::Vector3d& v_T_S);

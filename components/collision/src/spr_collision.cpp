@@ -281,11 +281,11 @@ struct SprQueryImpl {
       const Eigen::Vector3d q = d.cwiseMax(-b.extent).cwiseMin(b.extent);
       if ((d - q).squaredNorm() > R2) continue;
       if (node.isLeaf()) {
+        // A superset is enough (the sweep and nearest() are exact): the leaf's box passed;
+        // the triangle's bounding sphere must reach the query sphere too.
         const int t = node.primitiveId();
-        const Eigen::Vector3i& f = s->mesh.triangles[t];
-        int feature;
-        const Eigen::Vector3d cp = closest_on_triangle(c, s->mesh.vertices[f(0)], s->mesh.vertices[f(1)], s->mesh.vertices[f(2)], feature);
-        if ((c - cp).squaredNorm() > R2) continue;
+        const Eigen::Vector4d& bs = s->bound[t];
+        if ((bs.head<3>() - c).squaredNorm() > (R + bs(3)) * (R + bs(3))) continue;
         if (candidates.size() == candidates.capacity()) {
           truncated = true;  // (never grow on the loop)
           break;
@@ -551,7 +551,9 @@ const ContactResult& SprQuery::query(const Eigen::Vector3d& p, const Eigen::Vect
             }
           }
           if (n_planes == 0 || (x - target).norm() < 1e-12) break;  // reached the target freely
-          if (q.nearest(x).distance <= rad + 2e-6) break;            // resting on the surface
+          // Resting on the surface, or lifted by less than 10 µm (a tangent plane's sag: the
+          // straight settle below puts it back): done. Only big lifts need another round.
+          if (q.nearest(x).distance <= rad + 1e-5) break;
           if ((x - round_start).norm() < 1e-9) break;                // stuck: nothing to gain
         }
         // Still lifted off (rounds that cycle between two creased features): go straight

@@ -68,3 +68,10 @@ set_tests_properties(slave.collision_component PROPERTIES TIMEOUT 120)
 add_test(NAME graph.bringup_graphs
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/graph/test_bringup_graphs.py $<TARGET_FILE:palpate_container>)
 set_tests_properties(graph.bringup_graphs PROPERTIES TIMEOUT 180)
+
+add_executable(test_perception_component perception/test_perception_component.cpp)
+target_compile_definitions(test_perception_component PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(test_perception_component PRIVATE palpate_framework GTest::gtest_main
+                      -Wl,--no-as-needed ${palpate_component_libs} -Wl,--as-needed)
+add_test(NAME perception.component COMMAND test_perception_component)
+set_tests_properties(perception.component PROPERTIES TIMEOUT 120)

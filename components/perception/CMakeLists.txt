@@ -4,3 +4,5 @@ palpate_add_core_library(palpate_perception_core SOURCES src/point_cloud.cpp
   PUBLIC_LIBS palpate_collision_core ${PCL_LIBRARIES})
 target_include_directories(palpate_perception_core SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 palpate_add_unit_test(perception.unit test_perception SOURCES test/test_point_cloud.cpp LIBS palpate_perception_core)
+
+palpate_add_component(perception SOURCES perception_component.cpp LIBS palpate_perception_core)

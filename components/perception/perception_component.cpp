@@ -1,0 +1,189 @@
+// palpate::Perception — point clouds from any sensor to a scene mesh for the collision
+// component (the paper's Figure 2, which it planned but never built).
+//
+//   input   cloud       /camera/depth/points   sensor_msgs/PointCloud2 (profile "sensor_data"), callback
+//   output  scene_mesh  /palpate/scene_mesh    palpate_msgs/SceneMesh (profile "scene": late joiners get
+//                                              the newest), vertices in the sensor frame C, pose X_SC
+//   rate    one mesh per cloud, on the component's worker thread, always from the newest cloud
+//           (meshing slower than the sensor drops clouds instead of queueing them)
+//   params  mesh_id, frame_id (scene frame S), sensor_xyz [m], sensor_rpy [rad] (X_SC, the
+//           sensor's registered pose), crop (bool), crop_min/crop_max [m, sensor frame],
+//           voxel_m, outlier_k, outlier_std, organized_step, max_edge_m, greedy_radius_m
+//
+// A cloud with a bad layout (missing field, inconsistent steps or size, big-endian) is
+// rejected with its reason in the status and counted; the component keeps running. The
+// status latency is cloud stamp → mesh published; last_error also reports the stage times.
+// Perception is not on the haptic loop: it allocates freely (the collision component swaps
+// the mesh in off its query path).
+#include <palpate/component.hpp>
+#include <palpate/latency_window.hpp>
+#include <palpate/msgs.hpp>
+#include <palpate/point_cloud.hpp>
+#include <palpate/stamp.hpp>
+
+#include <Eigen/Geometry>
+
+#include <condition_variable>
+#include <cstdio>
+#include <mutex>
+#include <thread>
+
+namespace palpate {
+
+class PerceptionComponent : public Component {
+ public:
+  explicit PerceptionComponent(const ComponentContext& c) : Component(c) {}
+  ~PerceptionComponent() override {
+    cloud_sub_.reset();
+    {
+      std::lock_guard<std::mutex> l(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_one();
+    if (worker_.joinable()) worker_.join();
+  }
+
+ protected:
+  using PointCloud2 = sensor_msgs::msg::dds_::PointCloud2_;
+  using SceneMesh = palpate_msgs::msg::dds_::SceneMesh_;
+
+  void on_configure() override {
+    mesh_id_ = params().declare_string("mesh_id", "sensed", "SceneMesh id (replaces the previous mesh of that id)");
+    frame_id_ = params().declare_string("frame_id", "PSM1_base", "scene frame S the sensor pose is given in");
+    const auto xyz = params().declare_list("sensor_xyz", {0, 0, 0}, "m", -10, 10, "sensor position in S");
+    const auto rpy = params().declare_list("sensor_rpy", {0, 0, 0}, "rad", -7, 7, "sensor orientation in S (roll, pitch, yaw)");
+    o_.crop = params().declare_bool("crop", false, "keep only points inside the crop box (sensor frame)");
+    const auto lo = params().declare_list("crop_min", {-1, -1, 0}, "m", -100, 100, "crop box minimum");
+    const auto hi = params().declare_list("crop_max", {1, 1, 2}, "m", -100, 100, "crop box maximum");
+    o_.crop_min = Eigen::Vector3f(lo[0], lo[1], lo[2]);
+    o_.crop_max = Eigen::Vector3f(hi[0], hi[1], hi[2]);
+    o_.voxel_m = params().declare("voxel_m", 0.0, "m", 0, 0.1, "unorganized clouds: voxel grid leaf (0 = off)");
+    o_.outlier_k = params().declare_int("outlier_k", 0, "", 0, 100, "unorganized clouds: outlier removal neighbours (0 = off)");
+    o_.outlier_std = params().declare("outlier_std", 1.0, "", 0.1, 10, "outlier removal threshold (standard deviations)");
+    o_.organized_step = params().declare_int("organized_step", 1, "px", 1, 16, "organized clouds: mesh every n-th pixel");
+    o_.max_edge_m = params().declare("max_edge_m", 0.01, "m", 0, 1, "organized clouds: longest triangle edge (depth jumps)");
+    o_.greedy_radius_m = params().declare("greedy_radius_m", 0.01, "m", 0.0005, 0.5, "unorganized clouds: greedy projection radius");
+    X_SC_.translation() = Eigen::Vector3d(xyz[0], xyz[1], xyz[2]);
+    X_SC_.linear() = (Eigen::AngleAxisd(rpy[2], Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy[1], Eigen::Vector3d::UnitY()) *
+                      Eigen::AngleAxisd(rpy[0], Eigen::Vector3d::UnitX()))
+                         .toRotationMatrix();
+    mesh_pub_ = make_publisher<SceneMesh>("scene_mesh", "/palpate/scene_mesh", "scene");
+    worker_ = std::thread([this] { run(); });
+    cloud_sub_ = make_subscription<PointCloud2>("cloud", "/camera/depth/points", "sensor_data",
+                                                [this](const PointCloud2& c, const dds::SampleInfo&) {
+                                                  if (state() != LifecycleState::active) return;
+                                                  std::lock_guard<std::mutex> l(mutex_);
+                                                  pending_ = c;  // the newest only
+                                                  have_pending_ = true;
+                                                  wake_.notify_one();
+                                                });
+  }
+
+  void add_figures(ComponentFigures& f) override {
+    f.cycles = meshes_.load();
+    latency_.summary(&f.latency_median_s, &f.latency_p99_s);
+    std::lock_guard<std::mutex> l(mutex_);
+    char stages[160];
+    std::snprintf(stages, sizeof stages, "last mesh: %zu triangles; filter %.1f ms, mesh %.1f ms, clean %.1f ms",
+                  last_triangles_, times_.filter_s * 1e3, times_.mesh_s * 1e3, times_.clean_s * 1e3);
+    f.last_error = rejected_ ? "rejected " + std::to_string(rejected_) + " cloud(s), last: " + last_reason_ + "; " + stages
+                             : std::string(stages);
+  }
+
+ private:
+  void run() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    PointCloud2 cloud;
+    while (true) {
+      wake_.wait(lock, [&] { return stop_ || have_pending_; });
+      if (stop_) return;
+      std::swap(cloud, pending_);
+      have_pending_ = false;
+      lock.unlock();
+      process(cloud);
+      lock.lock();
+    }
+  }
+
+  void process(const PointCloud2& c) {
+    perception::CloudView v;
+    v.height = c.height();
+    v.width = c.width();
+    v.point_step = c.point_step();
+    v.row_step = c.row_step();
+    v.is_bigendian = c.is_bigendian();
+    for (const auto& f : c.fields()) v.fields.push_back({f.name(), f.offset(), f.datatype(), f.count()});
+    v.data = c.data().data();
+    v.size = c.data().size();
+    perception::StageTimes t;
+    collision::TriangleMesh mesh;
+    try {
+      const perception::XyzLayout layout = perception::check_layout(v);
+      perception::extract_xyz(v, layout, points_);
+      mesh = perception::mesh_cloud(points_, o_, &t);
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> l(mutex_);
+      ++rejected_;
+      last_reason_ = e.what();
+      return;
+    }
+    SceneMesh m;
+    m.header().frame_id(frame_id_);
+    m.header().stamp() = c.header().stamp();  // the sensor frame it came from
+    m.id(mesh_id_);
+    // Revisions from the clock (ms, mod 2^32), so a restarted or swapped-in perception
+    // process still supersedes the mesh its predecessor published under the same id.
+    revision_ = std::max<uint32_t>(revision_ + 1, static_cast<uint32_t>(dds::now_ns() / 1000000));
+    m.revision(revision_);
+    const Eigen::Quaterniond q(X_SC_.linear());
+    m.pose().position().x(X_SC_.translation().x());
+    m.pose().position().y(X_SC_.translation().y());
+    m.pose().position().z(X_SC_.translation().z());
+    m.pose().orientation().x(q.x());
+    m.pose().orientation().y(q.y());
+    m.pose().orientation().z(q.z());
+    m.pose().orientation().w(q.w());
+    m.mesh().vertices().resize(mesh.vertices.size());
+    for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+      auto& p = m.mesh().vertices()[i];
+      p.x(mesh.vertices[i].x());
+      p.y(mesh.vertices[i].y());
+      p.z(mesh.vertices[i].z());
+    }
+    m.mesh().triangles().resize(mesh.triangles.size());
+    for (size_t i = 0; i < mesh.triangles.size(); ++i) {
+      const auto& f = mesh.triangles[i];
+      m.mesh().triangles()[i].vertex_indices(
+          {static_cast<uint32_t>(f(0)), static_cast<uint32_t>(f(1)), static_cast<uint32_t>(f(2))});
+    }
+    mesh_pub_->publish(m);
+    latency_.add((dds::now_ns() - to_ns(c.header().stamp())) * 1e-9);
+    meshes_.fetch_add(1);
+    std::lock_guard<std::mutex> l(mutex_);
+    times_ = t;
+    last_triangles_ = mesh.triangles.size();
+  }
+
+  std::string mesh_id_, frame_id_;
+  Eigen::Isometry3d X_SC_ = Eigen::Isometry3d::Identity();
+  perception::MeshingOptions o_;
+  pcl::PointCloud<pcl::PointXYZ> points_;
+  uint32_t revision_ = 0;
+  std::atomic<uint64_t> meshes_{0};
+  LatencyWindow latency_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  PointCloud2 pending_;
+  bool have_pending_ = false, stop_ = false;
+  uint64_t rejected_ = 0;
+  std::string last_reason_;
+  perception::StageTimes times_;
+  size_t last_triangles_ = 0;
+  std::thread worker_;
+  std::unique_ptr<dds::Publisher<SceneMesh>> mesh_pub_;
+  std::unique_ptr<dds::Subscription<PointCloud2>> cloud_sub_;
+};
+
+}  // namespace palpate
+
+PALPATE_REGISTER_COMPONENT(palpate::PerceptionComponent, "palpate::Perception")

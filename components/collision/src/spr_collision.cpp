@@ -496,7 +496,7 @@ const ContactResult& SprQuery::query(const Eigen::Vector3d& p, const Eigen::Vect
       // proxy got out of that ball.
       const double full = rad + 2 * reach + 1e-4;
       double R = full;
-      if (q.proxy_touching) R = std::min(full, rad + (step - step.dot(q.last_normal) * q.last_normal).norm() + 5e-4);
+      if (q.proxy_touching) R = std::min(full, rad + (step - step.dot(q.last_normal) * q.last_normal).norm() + 1e-4);
       for (int attempt = 0; attempt < 2; ++attempt, R = full) {
         x = start;
         double excursion = 0;

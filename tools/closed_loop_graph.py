@@ -2,10 +2,13 @@
 """Writes a closed-loop graph file (bringup/closed_loop.yaml is its default output).
 
 usage: closed_loop_graph.py [--scene FILE] [--strategy NAME] [--backend fastdds|cyclonedds|mixed]
-                            [--composed] [--domain N] [--radius M] [--out FILE]
+                            [--composed] [--sensed] [--domain N] [--radius M] [--out FILE]
 
 --backend mixed (default) puts mtm_sim, psm_sim and collision on Fast DDS and mtm_control and
-teleop on Cyclone DDS; --composed runs every component in one process (one participant).
+teleop on Cyclone DDS; --composed runs every component in one process (one participant). --sensed: the collision mesh comes from a simulated depth
+camera watching the scene (DepthCameraSim → /camera/depth/points → Perception →
+/palpate/scene_mesh) instead of the scene file; camera and perception run in their own
+processes, so either can be stopped and replaced mid-run.
 """
 import argparse
 import sys
@@ -68,23 +71,51 @@ COMPONENTS = {
           radius: {radius}
 """),
 }
+SENSING = """\
+  - name: camera
+    backend: {camera_backend}
+    components:
+      - type: palpate::DepthCameraSim
+        name: depth_camera
+        parameters:
+          scene: {scene}
+          rate_hz: 10
+          width: 160
+          height: 120
+          fx: 131.25
+          fy: 131.25
+          xyz: [0, 0, -0.02]
+          rpy: [3.141592653589793, 0, 0]
+  - name: perception
+    backend: {perception_backend}
+    components:
+      - type: palpate::Perception
+        name: perception
+        parameters:
+          sensor_xyz: [0, 0, -0.02]
+          sensor_rpy: [3.141592653589793, 0, 0]
+          organized_step: 2
+          max_edge_m: 0.006
+"""
 MIXED = {"mtm": "fastdds", "control": "cyclonedds", "teleop": "cyclonedds", "psm": "fastdds",
          "collision": "fastdds"}
 
 
-def graph(scene, strategy, backend, composed, domain, radius):
+def graph(scene, strategy, backend, composed, domain, radius, sensed=False):
     vendors = {"mixed": ", mixing both vendors", "fastdds": " on Fast DDS",
                "cyclonedds": " on Cyclone DDS"}[backend]
     out = HEADER.format(layout="all components in one process" if composed else "one component per process",
                         vendors=vendors, domain=domain)
-    fill = dict(scene=scene, strategy=strategy, radius=radius)
+    fill = dict(scene="''" if sensed else scene, strategy=strategy, radius=radius)
+    sensing = SENSING.format(scene=scene, camera_backend="cyclonedds" if backend == "mixed" else backend,
+                             perception_backend="fastdds" if backend == "mixed" else backend) if sensed else ""
     if composed:
         b = "fastdds" if backend == "mixed" else backend
         out += f"  - name: loop\n    backend: {b}\n"
         out += "    qos_overrides: {/MTMR/servo_jf: loop, /PSM1/servo_cp: loop}\n    components:\n"
         for name in ("mtm", "control", "teleop", "psm", "collision"):
             out += COMPONENTS[name][1].format(**fill)
-        return out
+        return out + sensing
     for name in ("mtm", "control", "teleop", "psm", "collision"):
         topic, text = COMPONENTS[name]
         b = MIXED[name] if backend == "mixed" else backend
@@ -92,7 +123,7 @@ def graph(scene, strategy, backend, composed, domain, radius):
         if topic:
             out += f"    qos_overrides: {{{topic}: loop}}\n"
         out += "    components:\n" + text.format(**fill)
-    return out
+    return out + sensing
 
 
 def main():
@@ -101,11 +132,12 @@ def main():
     ap.add_argument("--strategy", default="proxy", choices=["paper_average", "paper_plane", "nearest", "proxy"])
     ap.add_argument("--backend", default="mixed", choices=["mixed", "fastdds", "cyclonedds"])
     ap.add_argument("--composed", action="store_true")
+    ap.add_argument("--sensed", action="store_true")
     ap.add_argument("--domain", type=int, default=23)
     ap.add_argument("--radius", type=float, default=0.015)
     ap.add_argument("--out", default="-")
     a = ap.parse_args()
-    text = graph(a.scene, a.strategy, a.backend, a.composed, a.domain, a.radius)
+    text = graph(a.scene, a.strategy, a.backend, a.composed, a.domain, a.radius, a.sensed)
     if a.out == "-":
         sys.stdout.write(text)
     else:

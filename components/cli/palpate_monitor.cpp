@@ -1,7 +1,10 @@
 // palpate_monitor: watches a running closed loop over DDS (any vendor, any host on the
 // domain), prints live figures twice a second and, with --out, records a run folder.
 //
-//   palpate_monitor [--out DIR] [--duration S] [--backend B] [--domain N] [--qos FILE] [--quiet]
+//   palpate_monitor [--out DIR] [--duration S] [--from-first] [--backend B] [--domain N] [--qos FILE] [--quiet]
+//
+// --from-first: the duration counts from the first ContactState received (waiting up to 60 s
+// for it), so a graph that is slow to start still gets its full recording.
 //
 // Subscribes /palpate/contact (ContactState), /palpate/haptic_wrench (WrenchStamped),
 // /palpate/status (ComponentStatus) and /palpate/scene (SceneMesh, transient local). The run
@@ -62,7 +65,7 @@ struct StatusRow {
 
 [[noreturn]] void usage(const std::string& what) {
   std::cerr << "palpate_monitor: " << what << "\n"
-            << "usage: palpate_monitor [--out DIR] [--duration S] [--backend B] [--domain N] [--qos FILE] [--quiet]\n";
+            << "usage: palpate_monitor [--out DIR] [--duration S] [--from-first] [--backend B] [--domain N] [--qos FILE] [--quiet]\n";
   std::exit(2);
 }
 
@@ -77,7 +80,7 @@ int main(int argc, char** argv) {
   std::string out_dir, backend, qos_file = std::string(PALPATE_SOURCE_DIR) + "/config/qos.yaml";
   double duration = 0;
   int domain = -1;
-  bool quiet = false;
+  bool quiet = false, from_first = false;
   for (int i = 1; i < argc; ++i) {
     const std::string k = argv[i];
     auto value = [&]() -> std::string {
@@ -90,6 +93,7 @@ int main(int argc, char** argv) {
     else if (k == "--domain") domain = std::atoi(value().c_str());
     else if (k == "--qos") qos_file = value();
     else if (k == "--quiet") quiet = true;
+    else if (k == "--from-first") from_first = true;
     else usage("unknown option " + k);
   }
   std::signal(SIGINT, on_signal);
@@ -139,7 +143,17 @@ int main(int argc, char** argv) {
                                       std::lock_guard<std::mutex> l(m);
                                       scene[s.id()] = s;
                                     });
-    const double t0 = now_s();
+    double t0 = now_s();
+    if (from_first) {
+      while (!g_stop && now_s() - t0 < 60) {
+        {
+          std::lock_guard<std::mutex> l(m);
+          if (!contacts.empty()) break;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+      t0 = now_s();
+    }
     size_t last_contacts = 0;
     double last_t = t0;
     while (!g_stop && (duration <= 0 || now_s() - t0 < duration)) {

@@ -36,6 +36,9 @@
 #include <thread>
 
 #include <semaphore.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 namespace palpate {
 
@@ -100,13 +103,15 @@ class CollisionComponent : public Component {
       current_ = build(parts_).release();
     }
     builder_ = std::thread([this] { run_builder(); });
-    query_thread_ = std::thread([this] { run_queries(); });
     mesh_sub_ = make_subscription<SceneMesh>("scene_mesh", "/palpate/scene_mesh", "scene",
                                              [this](const SceneMesh& m, const dds::SampleInfo&) { on_mesh(m); });
     pose_sub_ = make_subscription<PoseStamped>("psm_cp", "/" + psm_ + "/measured_cp", "loop",
                                                [this](const PoseStamped&, const dds::SampleInfo&) {
                                                  sem_post(&wake_query_);
                                                });
+    // Only now: the query thread reads pose_sub_, and a pose may arrive (and post) while
+    // make_subscription is still running (found as a start-up SIGSEGV in the loop test).
+    query_thread_ = std::thread([this] { run_queries(); });
   }
 
   void on_activate() override {
@@ -261,6 +266,8 @@ class CollisionComponent : public Component {
   }
 
   void run_builder() {
+    // Below the query thread: on a loaded machine a BVH build must not delay contacts.
+    setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
     std::unique_lock<std::mutex> lock(mutex_);
     while (!stop_) {
       wake_.wait_for(lock, std::chrono::milliseconds(20));

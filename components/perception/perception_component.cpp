@@ -28,6 +28,10 @@
 #include <mutex>
 #include <thread>
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 namespace palpate {
 
 class PerceptionComponent : public Component {
@@ -92,6 +96,8 @@ class PerceptionComponent : public Component {
 
  private:
   void run() {
+    // Meshing is background work: below the haptic loop's threads on a shared machine.
+    setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
     std::unique_lock<std::mutex> lock(mutex_);
     PointCloud2 cloud;
     while (true) {

@@ -7,7 +7,8 @@ collision → mtm_control → mtm_sim on the default scene, ~11 s of the probing
 Checks, per run: the loop makes contact; the haptic force opposes penetration (F_M · n > 0,
 with R_MS = I so n_S is n_M); penetration stays bounded; |F_M| stays within the saturation;
 the loop runs at its rate. Runs: all Fast DDS, all Cyclone DDS, mixed vendors, and composed in
-one process — which must show the same contact behaviour as the multi-process mixed run.
+one process — which must show the same contact behaviour as the multi-process mixed run —
+and with the collision mesh sensed live by the simulated depth camera through perception.
 
 usage: test_closed_loop.py CONTAINER MONITOR
 """
@@ -26,18 +27,19 @@ MAX_FORCE = 8.0   # mtm_control's max_force in tools/closed_loop_graph.py
 DURATION = 12.0
 
 
-def run_loop(backend, composed, domain):
+def run_loop(backend, composed, domain, sensed=False):
     tmp = tempfile.mkdtemp(prefix=f"palpate_loop_{backend}_")
     graph = os.path.join(tmp, "graph.yaml")
     cmd = ["/usr/bin/python3", os.path.join(ROOT, "tools", "closed_loop_graph.py"), "--backend", backend,
-           "--domain", str(domain), "--out", graph] + (["--composed"] if composed else [])
+           "--domain", str(domain), "--out", graph] + (["--composed"] if composed else []) + \
+        (["--sensed"] if sensed else [])
     subprocess.run(cmd, check=True)
     env = dict(os.environ, PALPATE_DOMAIN_ID=str(domain))
     launcher = subprocess.Popen([os.path.join(ROOT, "bringup", "launch"), graph, "--container", CONTAINER],
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     try:
-        mon = subprocess.run([MONITOR, "--out", tmp, "--duration", str(DURATION), "--quiet"], env=env,
-                             capture_output=True, text=True, timeout=DURATION + 30)
+        mon = subprocess.run([MONITOR, "--out", tmp, "--duration", str(DURATION), "--from-first", "--quiet"], env=env,
+                             capture_output=True, text=True, timeout=DURATION + 90)
     finally:
         launcher.send_signal(2)
         log, _ = launcher.communicate(timeout=30)
@@ -69,19 +71,28 @@ def figures(contact, wrench):
         opposing += sum(a * b for a, b in zip(f, n)) > 0
     depths = [float(r["depth"]) for r in contact]
     span = float(contact[-1]["t_rx_s"]) - float(contact[0]["t_rx_s"])
-    t0 = float(contact[0]["t_rx_s"])
-    # The first press holds from 3 s to 4 s of the scenario (which starts with the graph).
-    first = [float(r["depth"]) for r in contact if 2.9 < float(r["t_rx_s"]) - t0 < 3.9 and r["in_contact"] == "1"]
+    # The first press (the scenario's hold on the organ's top): the deepest point of the first
+    # contact episode, whatever the graph's start-up delay.
+    first, first_n, started, free = 0.0, [0.0, 0.0, 0.0], False, 0
+    for r in contact:
+        if r["in_contact"] == "1":
+            started, free = True, 0
+            if float(r["depth"]) > first:
+                first, first_n = float(r["depth"]), [float(r[k]) for k in ("n_x", "n_y", "n_z")]
+        elif started:
+            free += 1
+            if free > 200:  # 0.2 s free: the episode is over
+                break
     return dict(in_contact=sum(r["in_contact"] == "1" for r in contact) / len(contact), max_depth=max(depths),
-                max_force=max_f, opposing=opposing / max(1, loaded), loaded=loaded,
-                first_press=sum(first) / len(first) if first else 0.0, rate=len(contact) / span)
+                max_force=max_f, opposing=opposing / max(1, loaded), loaded=loaded, first_press=first, first_normal=first_n,
+                rate=len(contact) / span)
 
 
 class ClosedLoop(unittest.TestCase):
     results = {}
 
-    def check(self, name, backend, composed, domain):
-        contact, wrench, mon, log = run_loop(backend, composed, domain)
+    def check(self, name, backend, composed, domain, sensed=False):
+        contact, wrench, mon, log = run_loop(backend, composed, domain, sensed)
         self.assertGreater(len(contact), 1000, f"{name}: too few contact samples\n{mon}\n{log}")
         f = figures(contact, wrench)
         print(f"{name}: {f}")
@@ -109,7 +120,19 @@ class ClosedLoop(unittest.TestCase):
         ref = ClosedLoop.results.get("mixed") or self.check("mixed", "mixed", False, 65)
         self.assertAlmostEqual(f["first_press"], ref["first_press"], delta=0.0005,
                                msg=f"first press depth: composed {f['first_press']} vs multi-process {ref['first_press']}")
-        self.assertAlmostEqual(f["in_contact"], ref["in_contact"], delta=0.08)
+        cos = sum(a * b for a, b in zip(f["first_normal"], ref["first_normal"]))
+        self.assertGreater(cos, math.cos(math.radians(2)), f"normals {f['first_normal']} vs {ref['first_normal']}")
+
+
+    def test_5_sensed_mesh_gives_the_same_contact(self):
+        # The collision mesh from the simulated depth camera through perception instead of
+        # the scene file: the same press, within the sensed mesh's accuracy (~0.5 mm noise).
+        f = self.check("sensed", "mixed", False, 70, sensed=True)
+        ref = ClosedLoop.results.get("mixed") or self.check("mixed", "mixed", False, 65)
+        self.assertAlmostEqual(f["first_press"], ref["first_press"], delta=0.001,
+                               msg=f"first press depth: sensed {f['first_press']} vs file mesh {ref['first_press']}")
+        cos = sum(a * b for a, b in zip(f["first_normal"], ref["first_normal"]))
+        self.assertGreater(cos, math.cos(math.radians(10)), f"normals {f['first_normal']} vs {ref['first_normal']}")
 
 
 if __name__ == "__main__":

@@ -73,16 +73,19 @@ def figures(contact, wrench):
     span = float(contact[-1]["t_rx_s"]) - float(contact[0]["t_rx_s"])
     # The first press (the scenario's hold on the organ's top): the deepest point of the first
     # contact episode, whatever the graph's start-up delay.
+    # Its normal: the mean over the episode (a sensed surface is rough sample to sample).
     first, first_n, started, free = 0.0, [0.0, 0.0, 0.0], False, 0
     for r in contact:
         if r["in_contact"] == "1":
             started, free = True, 0
-            if float(r["depth"]) > first:
-                first, first_n = float(r["depth"]), [float(r[k]) for k in ("n_x", "n_y", "n_z")]
+            first = max(first, float(r["depth"]))
+            first_n = [a + float(r[k]) for a, k in zip(first_n, ("n_x", "n_y", "n_z"))]
         elif started:
             free += 1
             if free > 200:  # 0.2 s free: the episode is over
                 break
+    norm = math.sqrt(sum(a * a for a in first_n)) or 1.0
+    first_n = [a / norm for a in first_n]
     return dict(in_contact=sum(r["in_contact"] == "1" for r in contact) / len(contact), max_depth=max(depths),
                 max_force=max_f, opposing=opposing / max(1, loaded), loaded=loaded, first_press=first, first_normal=first_n,
                 rate=len(contact) / span)
@@ -129,10 +132,10 @@ class ClosedLoop(unittest.TestCase):
         # the scene file: the same press, within the sensed mesh's accuracy (~0.5 mm noise).
         f = self.check("sensed", "mixed", False, 70, sensed=True)
         ref = ClosedLoop.results.get("mixed") or self.check("mixed", "mixed", False, 65)
-        self.assertAlmostEqual(f["first_press"], ref["first_press"], delta=0.001,
+        self.assertAlmostEqual(f["first_press"], ref["first_press"], delta=0.0005,
                                msg=f"first press depth: sensed {f['first_press']} vs file mesh {ref['first_press']}")
         cos = sum(a * b for a, b in zip(f["first_normal"], ref["first_normal"]))
-        self.assertGreater(cos, math.cos(math.radians(10)), f"normals {f['first_normal']} vs {ref['first_normal']}")
+        self.assertGreater(cos, math.cos(math.radians(5)), f"normals {f['first_normal']} vs {ref['first_normal']}")
 
 
 if __name__ == "__main__":

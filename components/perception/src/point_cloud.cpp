@@ -155,6 +155,31 @@ collision::TriangleMesh mesh_cloud(const pcl::PointCloud<pcl::PointXYZ>& in, con
       cloud = out;
     }
   }
+  if (organized && o.smooth_px > 0) {
+    // Depth noise would tilt every small triangle (σ 0.5 mm over 1–2 mm pixels is ±15°),
+    // which the hand feels as a rough surface: average the depth over valid neighbours on the
+    // same surface (within smooth_max_jump_m), moving each point along its ray.
+    const int w = static_cast<int>(cloud->width), h = static_cast<int>(cloud->height), k = o.smooth_px;
+    pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>(*cloud));
+    for (int r = 0; r < h; ++r)
+      for (int c = 0; c < w; ++c) {
+        const pcl::PointXYZ& p = cloud->points[r * w + c];
+        if (!std::isfinite(p.z) || p.z == 0) continue;
+        double sum = 0;
+        int n = 0;
+        for (int dr = -k; dr <= k; ++dr)
+          for (int dc = -k; dc <= k; ++dc) {
+            const int rr = r + dr, cc = c + dc;
+            if (rr < 0 || rr >= h || cc < 0 || cc >= w) continue;
+            const float z = cloud->points[rr * w + cc].z;
+            if (std::isfinite(z) && std::abs(z - p.z) < o.smooth_max_jump_m) sum += z, ++n;
+          }
+        const float scale = static_cast<float>(sum / n / p.z);
+        pcl::PointXYZ& q = out->points[r * w + c];
+        q.x = p.x * scale, q.y = p.y * scale, q.z = p.z * scale;
+      }
+    cloud = out;
+  }
   if (!organized) {
     std::vector<int> keep;
     pcl::PointCloud<pcl::PointXYZ>::Ptr finite(new pcl::PointCloud<pcl::PointXYZ>);

@@ -169,6 +169,34 @@ TEST(PointCloudMesh, OrganizedCloudsMeshWithoutNanVertices) {
   }
 }
 
+TEST(PointCloudMesh, DepthSmoothingFlattensSensorNoiseButKeepsEdges) {
+  Built b = plane_cloud(80, 60, FLOAT32, {0, 4, 8}, 16, 0.5f);
+  std::mt19937 rng(11);
+  std::normal_distribution<float> noise(0.f, 0.0005f);
+  for (size_t i = 0; i < 80u * 60u; ++i) {
+    float z;
+    std::memcpy(&z, b.bytes.data() + 16 * i + 8, 4);
+    z += noise(rng);
+    std::memcpy(b.bytes.data() + 16 * i + 8, &z, 4);
+  }
+  pcl::PointCloud<pcl::PointXYZ> pts;
+  extract_xyz(b.view, check_layout(b.view), pts);
+  const auto rms_tilt_deg = [](const palpate::collision::TriangleMesh& m) {
+    double s = 0;
+    for (const auto& f : m.triangles) {
+      const Eigen::Vector3d n = (m.vertices[f(1)] - m.vertices[f(0)]).cross(m.vertices[f(2)] - m.vertices[f(0)]).normalized();
+      const double a = std::acos(std::min(1.0, std::abs(n.z()))) * 180 / M_PI;
+      s += a * a;
+    }
+    return std::sqrt(s / m.triangles.size());
+  };
+  MeshingOptions raw;
+  raw.smooth_px = 0;
+  const double rough = rms_tilt_deg(mesh_cloud(pts, raw)), smooth = rms_tilt_deg(mesh_cloud(pts, MeshingOptions{}));
+  std::printf("σ 0.5 mm depth noise, 2 mm pixels: triangle tilt RMS %.1f° raw, %.1f° smoothed (5×5)\n", rough, smooth);
+  EXPECT_LT(smooth, rough / 3);
+}
+
 TEST(PointCloudMesh, UnorganizedCloudsMeshByGreedyProjection) {
   pcl::PointCloud<pcl::PointXYZ> pts;
   std::mt19937 rng(5);

@@ -114,7 +114,11 @@ TEST(DepthCamera, SensedMeshOfTheDefaultSceneIsWithinAMillimetreOfIt) {
     sensors::DepthCamera cam(scene, m, 3);
     std::vector<float> xyz;
     cam.render(X_SC, xyz);
-    const collision::TriangleMesh sensed_C = perception::mesh_cloud(to_pcl(xyz, m.width, m.height), perception::MeshingOptions{});
+    // Noise off: no smoothing, so the check is the camera's and the mesher's geometry alone.
+    // Noise on: perception's default depth smoothing, as in the sensed closed loop.
+    perception::MeshingOptions mo;
+    if (!noise) mo.smooth_px = 0;
+    const collision::TriangleMesh sensed_C = perception::mesh_cloud(to_pcl(xyz, m.width, m.height), mo);
     std::vector<Vector3d> sensed;
     for (const auto& v : sensed_C.vertices) sensed.push_back(X_SC * v);
     // Sensed → scene: every vertex, and every triangle's centroid (the surface in between).
@@ -145,8 +149,8 @@ TEST(DepthCamera, SensedMeshOfTheDefaultSceneIsWithinAMillimetreOfIt) {
       EXPECT_LT(dc.back(), 0.001) << "chords between neighbouring pixels stay within 1 mm";
       EXPECT_LT(worst_cover, 0.0015);
     } else {
-      EXPECT_LT(dv[dv.size() / 2], 0.0006);
-      EXPECT_LT(dv[dv.size() * 99 / 100], 0.002);
+      EXPECT_LT(dv[dv.size() / 2], 0.0003);
+      EXPECT_LT(dv[dv.size() * 99 / 100], 0.0012);
     }
   }
 }

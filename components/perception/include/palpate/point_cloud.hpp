@@ -61,6 +61,8 @@ struct MeshingOptions {
   int outlier_k = 0;           ///< unorganized: statistical outlier removal neighbours (0 = off)
   double outlier_std = 1.0;
   int organized_step = 1;      ///< organized: mesh every n-th pixel (OrganizedFastMesh pixel step)
+  int smooth_px = 2;           ///< organized: mean depth over (2n+1)² valid neighbours (0 = off)
+  double smooth_max_jump_m = 0.005;  ///< ...that are within this depth of the pixel (keeps edges)
   double max_edge_m = 0.01;    ///< organized: drop triangles with a longer edge (depth jumps)
   double greedy_radius_m = 0.01;  ///< unorganized: greedy projection search radius
 };

@@ -38,8 +38,20 @@ set_tests_properties(master.calibration_over_dds PROPERTIES TIMEOUT 240)
 get_property(palpate_component_libs GLOBAL PROPERTY PALPATE_COMPONENT_LIBS)
 set(joint_state_pubsub_for_tests ${CMAKE_BINARY_DIR}/idl_gen/fastdds/sensor_msgs/msg/JointStatePubSubTypes.cxx)
 set_source_files_properties(${joint_state_pubsub_for_tests} PROPERTIES GENERATED TRUE)
+# A GoogleTest binary that runs registered components over loopback DDS (tests/common helpers).
+function(palpate_add_component_test test_name exe source)
+  add_executable(${exe} ${source})
+  target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
+  target_compile_definitions(${exe} PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(${exe} PRIVATE palpate_framework GTest::gtest_main
+                        -Wl,--no-as-needed ${palpate_component_libs} -Wl,--as-needed)
+  add_test(NAME ${test_name} COMMAND ${exe})
+  set_tests_properties(${test_name} PROPERTIES TIMEOUT 120)
+endfunction()
+
 add_executable(test_mtm_components master/test_mtm_components.cpp master/raw_fastdds_relay.cpp ${joint_state_pubsub_for_tests})
 add_dependencies(test_mtm_components palpate_msgs)
+target_include_directories(test_mtm_components PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_compile_definitions(test_mtm_components PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(test_mtm_components PRIVATE palpate_framework palpate_gravity_id GTest::gtest_main fastrtps
                       -Wl,--whole-archive palpate_alloc_counter -Wl,--no-whole-archive
@@ -58,20 +70,10 @@ add_test(NAME slave.closed_loop
                  $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate_monitor>)
 set_tests_properties(slave.closed_loop PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
-add_executable(test_collision_component slave/test_collision_component.cpp)
-target_compile_definitions(test_collision_component PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(test_collision_component PRIVATE palpate_framework GTest::gtest_main
-                      -Wl,--no-as-needed ${palpate_component_libs} -Wl,--as-needed)
-add_test(NAME slave.collision_component COMMAND test_collision_component)
-set_tests_properties(slave.collision_component PROPERTIES TIMEOUT 120)
+palpate_add_component_test(slave.collision_component test_collision_component slave/test_collision_component.cpp)
 
 add_test(NAME graph.bringup_graphs
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/graph/test_bringup_graphs.py $<TARGET_FILE:palpate_container>)
 set_tests_properties(graph.bringup_graphs PROPERTIES TIMEOUT 180)
 
-add_executable(test_perception_component perception/test_perception_component.cpp)
-target_compile_definitions(test_perception_component PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(test_perception_component PRIVATE palpate_framework GTest::gtest_main
-                      -Wl,--no-as-needed ${palpate_component_libs} -Wl,--as-needed)
-add_test(NAME perception.component COMMAND test_perception_component)
-set_tests_properties(perception.component PROPERTIES TIMEOUT 120)
+palpate_add_component_test(perception.component test_perception_component perception/test_perception_component.cpp)

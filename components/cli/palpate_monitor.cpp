@@ -14,6 +14,7 @@
 #include <palpate/dds/qos.hpp>
 #include <palpate/dds/subscription.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/pose_msgs.hpp>
 
 #include <Eigen/Geometry>
 
@@ -237,15 +238,12 @@ int main(int argc, char** argv) {
         s << r.t_rx << ',' << r.name << ',' << r.state << ',' << r.rate << ',' << r.cycles << ',' << r.misses << ','
           << r.lat_med << ',' << r.lat_p99 << ",\"" << r.last_error << "\"\n";
       for (const auto& [id, mesh] : scene) {
+        Eigen::Isometry3d X_SK = Eigen::Isometry3d::Identity();
+        if (!from_msg(mesh.pose(), X_SK)) continue;  // a malformed pose: nothing to place
         std::ofstream f(out_dir + "/scene_" + id + ".obj");
-        const auto& q = mesh.pose().orientation();
-        const auto& t = mesh.pose().position();
-        Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-        X.linear() = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()).normalized().toRotationMatrix();
-        X.translation() = Eigen::Vector3d(t.x(), t.y(), t.z());
         f << "# " << id << " in " << mesh.header().frame_id() << " (m), recorded from /palpate/scene\n";
         for (const auto& v : mesh.mesh().vertices()) {
-          const Eigen::Vector3d p_S = X * Eigen::Vector3d(v.x(), v.y(), v.z());
+          const Eigen::Vector3d p_S = X_SK * get_xyz(v);
           f << "v " << p_S.x() << ' ' << p_S.y() << ' ' << p_S.z() << '\n';
         }
         for (const auto& tri : mesh.mesh().triangles())

@@ -23,6 +23,7 @@
 // next pose (the proxy carries over) and hands the old one back for the builder to free.
 #include <palpate/component.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/pose_msgs.hpp>
 #include <palpate/scene_io.hpp>
 #include <palpate/spr_collision.hpp>
 #include <palpate/stamp.hpp>
@@ -162,39 +163,38 @@ class CollisionComponent : public Component {
   void on_pose(const PoseStamped& m) {
     if (state() != LifecycleState::active) return;
     take_new_scene();
-    const auto& pp = m.pose().position();
-    const Eigen::Vector3d p(pp.x(), pp.y(), pp.z());
-    if (!p.allFinite()) {
+    const Eigen::Vector3d p_SoT_S = get_xyz(m.pose().position());
+    if (!p_SoT_S.allFinite()) {
       ++rejected_;
       return;
     }
-    Eigen::Vector3d v = Eigen::Vector3d::Zero();
+    // The tip's velocity: the PSM's measured_cv if it is recent (and finite), else none.
+    Eigen::Vector3d v_T_S = Eigen::Vector3d::Zero();
     const dds::Latest<TwistStamped> cv = cv_sub_->latest();
     if (cv.sample && cv.age_s() < 0.02) {
-      const auto& l = cv.sample->twist().linear();
-      v = Eigen::Vector3d(l.x(), l.y(), l.z());
-      if (!v.allFinite()) v.setZero();
+      v_T_S = get_xyz(cv.sample->twist().linear());
+      if (!v_T_S.allFinite()) v_T_S.setZero();
     }
     msg_.header().stamp() = m.header().stamp();
-    set_point(msg_.tool_tip(), p);
+    set_xyz(msg_.tool_tip(), p_SoT_S);
     if (!current_ || !current_->query) {
-      clear_contact(p);
+      clear_contact(p_SoT_S);
     } else {
-      const collision::ContactResult& r = current_->query->query(p, v);
+      const collision::ContactResult& r = current_->query->query(p_SoT_S, v_T_S);
       if (r.truncated) ++truncated_;
       msg_.in_contact(r.in_contact);
-      set_point(msg_.proxy(), r.proxy);
-      set_vector(msg_.normal(), r.normal);
-      set_vector(msg_.deflection(), r.deflection);
-      set_vector(msg_.velocity(), r.velocity);
+      set_xyz(msg_.proxy(), r.proxy);
+      set_xyz(msg_.normal(), r.normal);
+      set_xyz(msg_.deflection(), r.deflection);
+      set_xyz(msg_.velocity(), r.velocity);
       msg_.penetration_depth(r.depth);
       const auto& raw = current_->query->contacts();
       const size_t n = std::min(raw.size(), publish_contacts_);
       msg_.contacts().resize(n);  // within the reserved capacity
       for (size_t i = 0; i < n; ++i) {
         auto& c = msg_.contacts()[i];
-        set_point(c.position(), raw[i].position);
-        set_vector(c.normal(), raw[i].normal);
+        set_xyz(c.position(), raw[i].position);
+        set_xyz(c.normal(), raw[i].normal);
         c.depth(std::max(0.0, raw[i].depth));
         c.mesh_index(static_cast<uint32_t>(raw[i].part));
         c.triangle_id(raw[i].triangle);
@@ -217,27 +217,15 @@ class CollisionComponent : public Component {
 
   void clear_contact(const Eigen::Vector3d& p) {
     msg_.in_contact(false);
-    set_point(msg_.proxy(), p);
-    set_vector(msg_.normal(), Eigen::Vector3d::Zero());
-    set_vector(msg_.deflection(), Eigen::Vector3d::Zero());
-    set_vector(msg_.velocity(), Eigen::Vector3d::Zero());
+    set_xyz(msg_.proxy(), p);
+    set_xyz(msg_.normal(), Eigen::Vector3d::Zero());
+    set_xyz(msg_.deflection(), Eigen::Vector3d::Zero());
+    set_xyz(msg_.velocity(), Eigen::Vector3d::Zero());
     msg_.penetration_depth(0);
     msg_.contacts().clear();
     msg_.contacts_total(0);
   }
 
-  template <class P>
-  static void set_point(P& out, const Eigen::Vector3d& v) {
-    out.x(v.x());
-    out.y(v.y());
-    out.z(v.z());
-  }
-  template <class V>
-  static void set_vector(V& out, const Eigen::Vector3d& v) {
-    out.x(v.x());
-    out.y(v.y());
-    out.z(v.z());
-  }
 
   // ---- scene path: off the loop ------------------------------------------------------
   void on_mesh(const SceneMesh& m) {
@@ -249,15 +237,9 @@ class CollisionComponent : public Component {
   static collision::ScenePart to_part(const SceneMesh& m) {
     collision::ScenePart p;
     p.id = m.id();
-    const auto& o = m.pose().orientation();
-    const auto& t = m.pose().position();
-    const Eigen::Quaterniond q(o.w(), o.x(), o.y(), o.z());
-    if (!q.coeffs().allFinite() || std::abs(q.norm() - 1) > 1e-3)
-      throw collision::MeshError("scene_mesh '" + p.id + "': pose orientation is not a unit quaternion");
-    p.X_SK.linear() = q.normalized().toRotationMatrix();
-    p.X_SK.translation() = Eigen::Vector3d(t.x(), t.y(), t.z());
-    if (!p.X_SK.translation().allFinite()) throw collision::MeshError("scene_mesh '" + p.id + "': pose position is not finite");
-    for (const auto& v : m.mesh().vertices()) p.mesh.vertices.emplace_back(v.x(), v.y(), v.z());
+    if (!from_msg(m.pose(), p.X_SK))
+      throw collision::MeshError("scene_mesh '" + p.id + "': pose is not finite or not a unit quaternion");
+    for (const auto& v : m.mesh().vertices()) p.mesh.vertices.push_back(get_xyz(v));
     for (const auto& tri : m.mesh().triangles()) {
       const auto& i = tri.vertex_indices();
       p.mesh.triangles.emplace_back(static_cast<int>(i[0]), static_cast<int>(i[1]), static_cast<int>(i[2]));
@@ -328,15 +310,10 @@ class CollisionComponent : public Component {
       m.header().frame_id(psm_ + "_base");
       set_time(m.header().stamp(), dds::now_ns());
       m.id(p.id);
-      const Eigen::Quaterniond q(p.X_SK.linear());
-      set_point(m.pose().position(), p.X_SK.translation());
-      m.pose().orientation().x(q.x());
-      m.pose().orientation().y(q.y());
-      m.pose().orientation().z(q.z());
-      m.pose().orientation().w(q.w());
+      to_msg(p.X_SK, m.pose());
       for (const auto& v : p.mesh.vertices) {
         geometry_msgs::msg::dds_::Point_ pt;
-        set_point(pt, v);
+        set_xyz(pt, v);
         m.mesh().vertices().push_back(pt);
       }
       for (const auto& f : p.mesh.triangles) {

@@ -16,6 +16,7 @@
 #include <palpate/component.hpp>
 #include <palpate/mtm_plant.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/pose_msgs.hpp>
 #include <palpate/stamp.hpp>
 
 #include <cstdio>
@@ -123,16 +124,9 @@ class MtmSim : public Component {
       js_.effort()[i] = tau_(i);
     }
     js_pub_->publish(js_);
-    const Eigen::Isometry3d& X_MH = plant_->handle_pose();
-    const Eigen::Quaterniond quat(X_MH.linear());
     set_time(cp_.header().stamp(), now);
-    cp_.pose().position().x(X_MH.translation().x());
-    cp_.pose().position().y(X_MH.translation().y());
-    cp_.pose().position().z(X_MH.translation().z());
-    cp_.pose().orientation().x(quat.x());
-    cp_.pose().orientation().y(quat.y());
-    cp_.pose().orientation().z(quat.z());
-    cp_.pose().orientation().w(quat.w());
+    const Eigen::Isometry3d& X_MH = plant_->handle_pose();
+    to_msg(X_MH, cp_.pose());
     cp_pub_->publish(cp_);
     const bool running = !(start_on_command_ && mode_ == Mode::none);
     if (running && !trace_file_.empty() && trace_.size() + 4 <= trace_.capacity()) {

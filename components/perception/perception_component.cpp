@@ -20,6 +20,8 @@
 #include <palpate/latency_window.hpp>
 #include <palpate/msgs.hpp>
 #include <palpate/point_cloud.hpp>
+#include <palpate/pose_msgs.hpp>
+#include <palpate/scene_io.hpp>
 #include <palpate/stamp.hpp>
 
 #include <Eigen/Geometry>
@@ -70,10 +72,7 @@ class PerceptionComponent : public Component {
     o_.smooth_max_jump_m = params().declare("smooth_max_jump_m", 0.005, "m", 0, 1, "depth smoothing: neighbours within this depth");
     o_.max_edge_m = params().declare("max_edge_m", 0.01, "m", 0, 1, "organized clouds: longest triangle edge (depth jumps)");
     o_.greedy_radius_m = params().declare("greedy_radius_m", 0.01, "m", 0.0005, 0.5, "unorganized clouds: greedy projection radius");
-    X_SC_.translation() = Eigen::Vector3d(xyz[0], xyz[1], xyz[2]);
-    X_SC_.linear() = (Eigen::AngleAxisd(rpy[2], Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy[1], Eigen::Vector3d::UnitY()) *
-                      Eigen::AngleAxisd(rpy[0], Eigen::Vector3d::UnitX()))
-                         .toRotationMatrix();
+    X_SC_ = collision::pose_from_xyz_rpy(Eigen::Vector3d(xyz[0], xyz[1], xyz[2]), Eigen::Vector3d(rpy[0], rpy[1], rpy[2]));
     mesh_pub_ = make_publisher<SceneMesh>("scene_mesh", "/palpate/scene_mesh", "scene");
     worker_ = std::thread([this] { run(); });
     cloud_sub_ = make_subscription<PointCloud2>("cloud", "/camera/depth/points", "sensor_data",
@@ -144,21 +143,9 @@ class PerceptionComponent : public Component {
     // process still supersedes the mesh its predecessor published under the same id.
     revision_ = std::max<uint32_t>(revision_ + 1, static_cast<uint32_t>(dds::now_ns() / 1000000));
     m.revision(revision_);
-    const Eigen::Quaterniond q(X_SC_.linear());
-    m.pose().position().x(X_SC_.translation().x());
-    m.pose().position().y(X_SC_.translation().y());
-    m.pose().position().z(X_SC_.translation().z());
-    m.pose().orientation().x(q.x());
-    m.pose().orientation().y(q.y());
-    m.pose().orientation().z(q.z());
-    m.pose().orientation().w(q.w());
+    to_msg(X_SC_, m.pose());
     m.mesh().vertices().resize(mesh.vertices.size());
-    for (size_t i = 0; i < mesh.vertices.size(); ++i) {
-      auto& p = m.mesh().vertices()[i];
-      p.x(mesh.vertices[i].x());
-      p.y(mesh.vertices[i].y());
-      p.z(mesh.vertices[i].z());
-    }
+    for (size_t i = 0; i < mesh.vertices.size(); ++i) set_xyz(m.mesh().vertices()[i], mesh.vertices[i]);
     m.mesh().triangles().resize(mesh.triangles.size());
     for (size_t i = 0; i < mesh.triangles.size(); ++i) {
       const auto& f = mesh.triangles[i];

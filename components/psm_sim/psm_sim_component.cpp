@@ -16,6 +16,7 @@
 // the servo never jumps — and counted in the status' last_error.
 #include <palpate/component.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/pose_msgs.hpp>
 #include <palpate/stamp.hpp>
 #include <palpate/psm_arm.hpp>
 
@@ -71,15 +72,10 @@ class PsmSim : public Component {
     const dds::Latest<JointState> jp = jp_sub_->latest();
     if (cp.fresh) {
       const auto& m = *cp.sample;
-      const Eigen::Quaterniond quat(m.pose().orientation().w(), m.pose().orientation().x(), m.pose().orientation().y(),
-                                    m.pose().orientation().z());
-      const Eigen::Vector3d p(m.pose().position().x(), m.pose().position().y(), m.pose().position().z());
-      if (!p.allFinite() || !quat.coeffs().allFinite() || std::abs(quat.norm() - 1) > 1e-3) {
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      if (!from_msg(m.pose(), X)) {
         ++rejected_;
       } else {
-        Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-        X.linear() = quat.normalized().toRotationMatrix();
-        X.translation() = p;
         const sim::IkResult r = arm_->set_target_pose(X);
         if (r.clamped || !r.reached) ++clamped_;
         stamp_ = m.header().stamp();
@@ -119,16 +115,8 @@ class PsmSim : public Component {
     }
     js_.header().stamp() = t;
     js_pub_->publish(js_);
-    const Eigen::Isometry3d& X = arm_->tip_pose();
-    const Eigen::Quaterniond quat(X.linear());
     cp_.header().stamp() = t;
-    cp_.pose().position().x(X.translation().x());
-    cp_.pose().position().y(X.translation().y());
-    cp_.pose().position().z(X.translation().z());
-    cp_.pose().orientation().x(quat.x());
-    cp_.pose().orientation().y(quat.y());
-    cp_.pose().orientation().z(quat.z());
-    cp_.pose().orientation().w(quat.w());
+    to_msg(arm_->tip_pose(), cp_.pose());
     cp_pub_->publish(cp_);
     const Eigen::Matrix<double, 6, 1> V = arm_->tip_velocity();
     cv_.header().stamp() = t;

@@ -46,10 +46,7 @@ class DepthCameraSim : public Component {
     const auto xyz = params().declare_list("xyz", {0, 0, -0.02}, "m", -10, 10, "camera position in the scene frame");
     const auto rpy = params().declare_list("rpy", {M_PI, 0, 0}, "rad", -7, 7, "camera orientation (default: looking down −z)");
     const std::string frame = params().declare_string("frame_id", "camera", "the cloud's frame");
-    X_SC_.translation() = Eigen::Vector3d(xyz[0], xyz[1], xyz[2]);
-    X_SC_.linear() = (Eigen::AngleAxisd(rpy[2], Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy[1], Eigen::Vector3d::UnitY()) *
-                      Eigen::AngleAxisd(rpy[0], Eigen::Vector3d::UnitX()))
-                         .toRotationMatrix();
+    X_SC_ = collision::pose_from_xyz_rpy(Eigen::Vector3d(xyz[0], xyz[1], xyz[2]), Eigen::Vector3d(rpy[0], rpy[1], rpy[2]));
     const std::string root = PALPATE_SOURCE_DIR;
     try {
       const auto parts = collision::load_scene_file(scene[0] == '/' ? scene : root + "/" + scene, root);

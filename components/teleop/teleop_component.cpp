@@ -12,6 +12,7 @@
 // clutch stops it (the PSM holds); releasing re-anchors at the current poses (no jump).
 #include <palpate/component.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/pose_msgs.hpp>
 #include <palpate/teleop.hpp>
 
 #include <memory>
@@ -51,19 +52,9 @@ class TeleopComponent : public Component {
   }
 
  private:
-  static bool to_pose(const PoseStamped& m, Eigen::Isometry3d& X) {
-    const auto& o = m.pose().orientation();
-    const Eigen::Quaterniond q(o.w(), o.x(), o.y(), o.z());
-    const Eigen::Vector3d p(m.pose().position().x(), m.pose().position().y(), m.pose().position().z());
-    if (!p.allFinite() || !q.coeffs().allFinite() || std::abs(q.norm() - 1) > 1e-3) return false;
-    X.linear() = q.normalized().toRotationMatrix();
-    X.translation() = p;
-    return true;
-  }
-
   void on_mtm(const PoseStamped& m) {
     if (state() != LifecycleState::active) return;
-    if (!to_pose(m, X_MH_)) {
+    if (!from_msg(m.pose(), X_MH_)) {
       ++rejected_;
       return;
     }
@@ -75,19 +66,11 @@ class TeleopComponent : public Component {
     }
     if (!teleop_->following()) {
       const dds::Latest<PoseStamped> psm = psm_sub_->latest();
-      if (!psm.sample || !to_pose(*psm.sample, X_ST_)) return;  // wait for the PSM
+      if (!psm.sample || !from_msg(psm.sample->pose(), X_ST_)) return;  // wait for the PSM
       teleop_->engage(X_MH_, X_ST_);
     }
-    const Eigen::Isometry3d& X = teleop_->command(X_MH_);
-    const Eigen::Quaterniond q(X.linear());
     cmd_.header().stamp() = m.header().stamp();
-    cmd_.pose().position().x(X.translation().x());
-    cmd_.pose().position().y(X.translation().y());
-    cmd_.pose().position().z(X.translation().z());
-    cmd_.pose().orientation().x(q.x());
-    cmd_.pose().orientation().y(q.y());
-    cmd_.pose().orientation().z(q.z());
-    cmd_.pose().orientation().w(q.w());
+    to_msg(teleop_->command(X_MH_), cmd_.pose());  // X_ST command
     out_->publish(cmd_);
     commands_.fetch_add(1, std::memory_order_relaxed);
   }

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Every graph file in bringup/ validates, and every process in it configures and activates
-its components (run for a second on this test's own domain, then stopped cleanly).
+its components (run for a second on this test's own domain, then stopped cleanly); the
+generated closed-loop graphs match their generator.
 
 usage: test_bringup_graphs.py CONTAINER
 """
@@ -32,6 +33,16 @@ class BringupGraphs(unittest.TestCase):
                                     "--duration", "1"], capture_output=True, text=True, timeout=60, cwd=ROOT)
                 self.assertEqual(r.returncode, 0, f"{g} process {p['name']}: {r.stdout}{r.stderr}")
                 self.assertIn("active", r.stdout + r.stderr, f"{g} process {p['name']}")
+
+
+    def test_generated_closed_loop_graphs_match_their_generator(self):
+        # bringup/closed_loop*.yaml are tools/closed_loop_graph.py's output, committed so the
+        # tree shows the graph; an edit to either side alone must not go unnoticed.
+        gen = os.path.join(ROOT, "tools", "closed_loop_graph.py")
+        for name, args in (("closed_loop.yaml", []), ("closed_loop_sensed.yaml", ["--sensed", "--domain", "24"])):
+            out = subprocess.run(["/usr/bin/python3", gen] + args, capture_output=True, text=True, check=True).stdout
+            with open(os.path.join(ROOT, "bringup", name)) as f:
+                self.assertEqual(out, f.read(), f"bringup/{name} differs from: tools/closed_loop_graph.py {' '.join(args)}")
 
 
 if __name__ == "__main__":

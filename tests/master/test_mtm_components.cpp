@@ -6,6 +6,7 @@
 #include <palpate/robot_model.hpp>
 
 #include "alloc_counter.hpp"
+#include "component_test.hpp"
 #include "raw_fastdds_relay.hpp"
 
 #include <gtest/gtest.h>
@@ -19,31 +20,14 @@ using namespace palpate;
 using JointState = sensor_msgs::msg::dds_::JointState_;
 
 namespace {
-std::shared_ptr<dds::Participant> participant() {
-  static auto p = [] {
-    dds::ParticipantOptions o;
-    o.domain_id = 52;  // this test's own domain
-    return dds::Participant::create(o);
-  }();
-  return p;
-}
-std::shared_ptr<dds::QosConfig> qos() {
-  return std::make_shared<dds::QosConfig>(dds::QosConfig::load_file(std::string(PALPATE_SOURCE_DIR) + "/config/qos.yaml"));
-}
+std::shared_ptr<dds::Participant> participant() { return test::participant(52); }  // this test's own domain
+std::shared_ptr<dds::QosConfig> qos() { return test::repo_qos(); }
 /// A component whose ports live under /<ns>/... (remapped), so tests never cross topics.
 std::unique_ptr<Component> make(const std::string& type, const std::string& ns, const std::string& params,
                                 const std::vector<std::string>& ports) {
-  ComponentContext c;
-  c.type = type;
-  c.name = type.substr(type.rfind(':') + 1);
-  c.participant = participant();
-  c.qos = qos();
-  c.parameters = YAML::Load(params);
-  for (const auto& port : ports) c.remap[port] = "/" + ns + "/" + port;
-  auto comp = create_component(c);
-  comp->configure();
-  comp->activate();
-  return comp;
+  std::map<std::string, std::string> remap;
+  for (const auto& port : ports) remap[port] = "/" + ns + "/" + port;
+  return test::start(test::context(participant(), type, params, remap));
 }
 template <class P>
 bool wait_for(P pred, double s = 5) {

@@ -6,6 +6,8 @@
 #include <palpate/msgs.hpp>
 #include <palpate/stamp.hpp>
 
+#include "component_test.hpp"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -19,29 +21,10 @@ using PoseStamped = geometry_msgs::msg::dds_::PoseStamped_;
 using ContactState = palpate_msgs::msg::dds_::ContactState_;
 
 namespace {
-std::shared_ptr<dds::Participant> participant() {
-  static auto p = [] {
-    dds::ParticipantOptions o;
-    o.domain_id = 69;  // this test's own domain
-    return dds::Participant::create(o);
-  }();
-  return p;
-}
-std::shared_ptr<dds::QosConfig> qos() {
-  return std::make_shared<dds::QosConfig>(dds::QosConfig::load_file(std::string(PALPATE_SOURCE_DIR) + "/config/qos.yaml"));
-}
+std::shared_ptr<dds::Participant> participant() { return test::participant(69); }  // this test's own domain
+std::shared_ptr<dds::QosConfig> qos() { return test::repo_qos(); }
 std::unique_ptr<Component> make(const std::string& type, const std::string& params, const std::map<std::string, std::string>& remap) {
-  ComponentContext c;
-  c.type = type;
-  c.name = type.substr(type.rfind(':') + 1);
-  c.participant = participant();
-  c.qos = qos();
-  c.parameters = YAML::Load(params);
-  c.remap = remap;
-  auto comp = create_component(c);
-  comp->configure();
-  comp->activate();
-  return comp;
+  return test::start(test::context(participant(), type, params, remap));
 }
 /// A depth camera's organized cloud (w × h, 1 mm pixels at the plane) of a plane at depth z_C.
 PointCloud2 plane_cloud(float depth, uint32_t w = 80, uint32_t h = 60) {

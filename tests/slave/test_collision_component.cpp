@@ -5,6 +5,8 @@
 #include <palpate/msgs.hpp>
 #include <palpate/stamp.hpp>
 
+#include "component_test.hpp"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -17,26 +19,12 @@ using ContactState = palpate_msgs::msg::dds_::ContactState_;
 using SceneMesh = palpate_msgs::msg::dds_::SceneMesh_;
 
 namespace {
-std::shared_ptr<dds::Participant> participant() {
-  static auto p = [] {
-    dds::ParticipantOptions o;
-    o.domain_id = 67;  // this test's own domain
-    return dds::Participant::create(o);
-  }();
-  return p;
-}
-std::shared_ptr<dds::QosConfig> qos() {
-  return std::make_shared<dds::QosConfig>(dds::QosConfig::load_file(std::string(PALPATE_SOURCE_DIR) + "/config/qos.yaml"));
-}
+std::shared_ptr<dds::Participant> participant() { return test::participant(67); }  // this test's own domain
+std::shared_ptr<dds::QosConfig> qos() { return test::repo_qos(); }
 ComponentContext context(const std::string& ns, const std::string& params) {
-  ComponentContext c;
-  c.type = "palpate::Collision";
-  c.name = "collision";
-  c.participant = participant();
-  c.qos = qos();
-  c.parameters = YAML::Load(params);
-  for (const char* port : {"psm_cp", "psm_cv", "scene_mesh", "contact", "scene"}) c.remap[port] = "/" + ns + "/" + port;
-  return c;
+  std::map<std::string, std::string> remap;
+  for (const char* port : {"psm_cp", "psm_cv", "scene_mesh", "contact", "scene"}) remap[port] = "/" + ns + "/" + port;
+  return test::context(participant(), "palpate::Collision", params, remap);
 }
 /// A 100 × 100 mm grid in z = 0 of frame K, 5 mm edges.
 SceneMesh plate(uint32_t revision, double z_offset) {

@@ -195,11 +195,7 @@ std::vector<ScenePart> load_scene_file(const std::string& path, const std::strin
       const Eigen::Vector3d xyz = vec3("xyz"), rpy = vec3("rpy");
       const double scale = e["scale"] ? e["scale"].as<double>() : 1.0;
       p.file = std::filesystem::path(file).is_absolute() ? file : (std::filesystem::path(root) / file).string();
-      p.X_SK.translation() = xyz;
-      p.X_SK.linear() = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
-                         Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
-                         Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
-                            .toRotationMatrix();
+      p.X_SK = pose_from_xyz_rpy(xyz, rpy);
       if (!ids.insert(p.id).second) fail(where + ": duplicate id '" + p.id + "'");
       p.mesh = load_mesh_file(p.file, scale);
     } catch (const YAML::Exception& ex) {
@@ -209,6 +205,15 @@ std::vector<ScenePart> load_scene_file(const std::string& path, const std::strin
   }
   if (parts.empty()) fail("'meshes' is empty");
   return parts;
+}
+
+Eigen::Isometry3d pose_from_xyz_rpy(const Eigen::Vector3d& xyz, const Eigen::Vector3d& rpy) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = xyz;
+  X.linear() = (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+                Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  return X;
 }
 
 TriangleMesh merge(const std::vector<ScenePart>& parts) {

@@ -422,18 +422,20 @@ SprQuery::SprQuery(const SceneModel& scene, const SprOptions& options)
   q.s = &scene.impl();
   q.sphere = std::make_shared<fcl::Sphered>(options.radius);
   q.object = std::make_unique<fcl::CollisionObjectd>(q.sphere, fcl::Transform3d::Identity());
-  // The proxy needs only which triangles are near (it does its own geometry); the other
-  // strategies use FCL's contact normals and depths.
-  q.request = fcl::CollisionRequestd(options.max_contacts, options.strategy != Strategy::proxy);
+  // FCL's collide() serves the paper strategies (its contact normals and depths are their
+  // input); the proxy walks the BVH itself (gather_sphere) and never calls it.
+  q.request = fcl::CollisionRequestd(options.max_contacts, true);
   q.trail.assign(options.plane_points, Eigen::Vector3d::Zero());
   contacts_.reserve(options.max_contacts);
   q.candidates.reserve(options.max_contacts);
   // Grow FCL's contact vector once, here: a sphere around the whole mesh touches every
   // triangle (up to max_contacts); clear() keeps the capacity for later queries.
-  bool truncated = false;
-  q.gather(q.s->centre, q.s->extent + options.radius + 1e-3, contacts_, truncated);
-  q.candidates.clear();
-  contacts_.clear();
+  if (options.strategy != Strategy::proxy) {
+    bool truncated = false;
+    q.gather(q.s->centre, q.s->extent + options.radius + 1e-3, contacts_, truncated);
+    q.candidates.clear();
+    contacts_.clear();
+  }
 }
 
 SprQuery::~SprQuery() = default;

@@ -32,6 +32,10 @@ struct ScenePart {
 /// file paths are resolved against `root`. Throws MeshError naming the file and key.
 std::vector<ScenePart> load_scene_file(const std::string& path, const std::string& root);
 
+/// The pose the scene, sensor and camera files give as xyz [m] and rpy [rad]: roll about x,
+/// then pitch about y, then yaw about z, fixed axes (R = Rz(yaw)·Ry(pitch)·Rx(roll)).
+Eigen::Isometry3d pose_from_xyz_rpy(const Eigen::Vector3d& xyz, const Eigen::Vector3d& rpy);
+
 /// One mesh in S from all parts (part index = position in `parts`), for one BVH.
 TriangleMesh merge(const std::vector<ScenePart>& parts);
 

@@ -110,7 +110,7 @@ struct ContactResult {
   Eigen::Vector3d surface_point = Eigen::Vector3d::Zero();  ///< where the SPR touches (m)
   Eigen::Vector3d proxy = Eigen::Vector3d::Zero();       ///< SPR centre held outside (m)
   size_t contacts = 0;                                   ///< triangles FCL reported
-  bool truncated = false;                                ///< FCL stopped at max_contacts
+  bool truncated = false;                                ///< the gather hit max_contacts (contacts missing)
 };
 
 struct SprQueryImpl;

@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <utility>
 
 namespace palpate::collision {
@@ -63,9 +62,21 @@ MeshReport validate(TriangleMesh& m) {
   return r;
 }
 
+// What depends only on the triangle list, computed once per topology and shared by every
+// model refitted from it: which faces meet at each edge, which corners meet at each vertex
+// (compressed rows: faces of edge e are edge_faces[edge_begin[e] .. edge_begin[e + 1]]).
+struct Topology {
+  std::vector<std::array<int, 3>> edge_of;  // triangle edge k = (k, k+1) → edge index
+  std::vector<int> edge_begin, edge_faces;
+  std::vector<int> corner_begin;             // per vertex
+  std::vector<std::pair<int, int>> corners;  // (triangle, corner)
+};
+
 struct SceneModelImpl {
   TriangleMesh mesh;
   MeshReport report;
+  double crease_deg = 30;
+  std::shared_ptr<const Topology> topology;
   std::shared_ptr<fcl::BVHModel<fcl::OBBd>> bvh;
   std::unique_ptr<fcl::CollisionObjectd> object;
   std::vector<Eigen::Vector3d> face_normal;                  // unit
@@ -86,54 +97,87 @@ double corner_angle(const TriangleMesh& m, const Eigen::Vector3i& f, int k) {
   const Eigen::Vector3d b = (V[f((k + 2) % 3)] - V[f(k)]).normalized();
   return std::acos(std::clamp(a.dot(b), -1.0, 1.0));
 }
-}  // namespace
 
-SceneModel::SceneModel(TriangleMesh mesh, double crease_deg) : impl_(std::make_unique<SceneModelImpl>()) {
-  SceneModelImpl& s = *impl_;
-  s.report = validate(mesh);
-  s.mesh = std::move(mesh);
+// Edges by sorting (vertex pair, triangle edge) keys instead of a map: a sensed mesh of
+// 10^5 triangles arrives many times a second.
+std::shared_ptr<const Topology> build_topology(const TriangleMesh& m) {
+  auto topo = std::make_shared<Topology>();
+  Topology& g = *topo;
+  const auto& T = m.triangles;
+  const size_t nt = T.size(), nv = m.vertices.size();
+  std::vector<std::pair<uint64_t, int>> keys;
+  keys.reserve(3 * nt);
+  for (size_t t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const uint64_t i = static_cast<uint32_t>(T[t](k)), j = static_cast<uint32_t>(T[t]((k + 1) % 3));
+      keys.emplace_back(std::min(i, j) << 32 | std::max(i, j), static_cast<int>(3 * t + k));
+    }
+  std::sort(keys.begin(), keys.end());
+  g.edge_of.resize(nt);
+  g.edge_faces.reserve(keys.size());
+  for (size_t a = 0; a < keys.size();) {
+    size_t b = a;
+    const int e = static_cast<int>(g.edge_begin.size());
+    g.edge_begin.push_back(static_cast<int>(g.edge_faces.size()));
+    for (; b < keys.size() && keys[b].first == keys[a].first; ++b) {
+      g.edge_of[keys[b].second / 3][keys[b].second % 3] = e;
+      g.edge_faces.push_back(keys[b].second / 3);
+    }
+    a = b;
+  }
+  g.edge_begin.push_back(static_cast<int>(g.edge_faces.size()));
+  g.corner_begin.assign(nv + 1, 0);
+  for (const auto& f : T)
+    for (int k = 0; k < 3; ++k) ++g.corner_begin[f(k) + 1];
+  for (size_t v = 0; v < nv; ++v) g.corner_begin[v + 1] += g.corner_begin[v];
+  g.corners.resize(3 * nt);
+  std::vector<int> fill(g.corner_begin.begin(), g.corner_begin.end() - 1);
+  for (size_t t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) g.corners[fill[T[t](k)]++] = {static_cast<int>(t), k};
+  return topo;
+}
+
+// Everything that depends on the vertex positions: normals, smoothness, bounding spheres.
+void compute_geometry(SceneModelImpl& s) {
+  const Topology& g = *s.topology;
   const auto& V = s.mesh.vertices;
   const auto& T = s.mesh.triangles;
   const size_t nt = T.size();
-  const double cos_crease = std::cos(crease_deg * M_PI / 180);
+  const double cos_crease = std::cos(s.crease_deg * M_PI / 180);
   s.face_normal.resize(nt);
   s.vertex_normal.assign(V.size(), Eigen::Vector3d::Zero());
-  std::map<std::pair<int, int>, std::vector<int>> edge_faces;
-  std::vector<std::vector<std::pair<int, int>>> vertex_corners(V.size());  // (triangle, corner)
   for (size_t t = 0; t < nt; ++t) {
     const Eigen::Vector3i& f = T[t];
-    const Eigen::Vector3d n = (V[f(1)] - V[f(0)]).cross(V[f(2)] - V[f(0)]).normalized();
-    s.face_normal[t] = n;
-    for (int k = 0; k < 3; ++k) {
-      s.vertex_normal[f(k)] += corner_angle(s.mesh, f, k) * n;
-      vertex_corners[f(k)].emplace_back(static_cast<int>(t), k);
-      const int i = f(k), j = f((k + 1) % 3);
-      edge_faces[{std::min(i, j), std::max(i, j)}].push_back(static_cast<int>(t));
-    }
+    s.face_normal[t] = (V[f(1)] - V[f(0)]).cross(V[f(2)] - V[f(0)]).normalized();
+    for (int k = 0; k < 3; ++k) s.vertex_normal[f(k)] += corner_angle(s.mesh, f, k) * s.face_normal[t];
   }
   s.edge_normal.resize(nt);
   s.edge_smooth.resize(nt);
   s.vertex_smooth.assign(V.size(), true);
   for (size_t t = 0; t < nt; ++t)
     for (int k = 0; k < 3; ++k) {
-      const int i = T[t](k), j = T[t]((k + 1) % 3);
-      const std::vector<int>& faces = edge_faces.at({std::min(i, j), std::max(i, j)});
+      const int e = g.edge_of[t][k];
+      const int* faces = g.edge_faces.data() + g.edge_begin[e];
+      const int count = g.edge_begin[e + 1] - g.edge_begin[e];
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();  // (Eigen vectors are not zero-initialised)
-      for (int g : faces) sum += s.face_normal[g];
+      for (int q = 0; q < count; ++q) sum += s.face_normal[faces[q]];
       s.edge_normal[t][k] = sum;
       // Smooth: exactly two faces (a manifold interior edge) meeting within the crease angle.
-      const bool smooth = faces.size() == 2 && s.face_normal[faces[0]].dot(s.face_normal[faces[1]]) >= cos_crease;
+      const bool smooth = count == 2 && s.face_normal[faces[0]].dot(s.face_normal[faces[1]]) >= cos_crease;
       s.edge_smooth[t][k] = smooth;
-      if (!smooth) s.vertex_smooth[i] = s.vertex_smooth[j] = false;
+      if (!smooth) s.vertex_smooth[T[t](k)] = s.vertex_smooth[T[t]((k + 1) % 3)] = false;
     }
   // Corner normals: angle-weighted over the faces at the vertex within the crease angle of
   // this face (smoothing groups), so shading never blends across a sharp edge.
   s.corner_normal.resize(nt);
   for (size_t t = 0; t < nt; ++t)
     for (int k = 0; k < 3; ++k) {
+      const int v = T[t](k);
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      for (const auto& [g, c] : vertex_corners[T[t](k)])
-        if (s.face_normal[g].dot(s.face_normal[t]) >= cos_crease) sum += corner_angle(s.mesh, T[g], c) * s.face_normal[g];
+      for (int q = g.corner_begin[v]; q < g.corner_begin[v + 1]; ++q) {
+        const auto [h, c] = g.corners[q];
+        if (s.face_normal[h].dot(s.face_normal[t]) >= cos_crease) sum += corner_angle(s.mesh, T[h], c) * s.face_normal[h];
+      }
       s.corner_normal[t][k] = sum.norm() > 1e-12 ? Eigen::Vector3d(sum.normalized()) : s.face_normal[t];
     }
   s.bound.resize(nt);
@@ -150,15 +194,64 @@ SceneModel::SceneModel(TriangleMesh mesh, double crease_deg) : impl_(std::make_u
   }
   s.centre = (lo + hi) / 2;
   s.extent = (hi - lo).norm() / 2;
-  std::vector<fcl::Vector3d> verts(V.begin(), V.end());
+}
+}  // namespace
+
+SceneModel::SceneModel(TriangleMesh mesh, double crease_deg) : impl_(std::make_unique<SceneModelImpl>()) {
+  SceneModelImpl& s = *impl_;
+  s.report = validate(mesh);
+  s.mesh = std::move(mesh);
+  s.crease_deg = crease_deg;
+  s.topology = build_topology(s.mesh);
+  compute_geometry(s);
+  std::vector<fcl::Vector3d> verts(s.mesh.vertices.begin(), s.mesh.vertices.end());
   std::vector<fcl::Triangle> tris;
-  tris.reserve(nt);
-  for (const auto& f : T) tris.emplace_back(f(0), f(1), f(2));
+  tris.reserve(s.mesh.triangles.size());
+  for (const auto& f : s.mesh.triangles) tris.emplace_back(f(0), f(1), f(2));
   s.bvh = std::make_shared<fcl::BVHModel<fcl::OBBd>>();
   s.bvh->beginModel();
   s.bvh->addSubModel(verts, tris);
   s.bvh->endModel();
   s.object = std::make_unique<fcl::CollisionObjectd>(s.bvh, fcl::Transform3d::Identity());
+}
+
+SceneModel::SceneModel(const SceneModel& previous, std::vector<Eigen::Vector3d> vertices)
+    : impl_(std::make_unique<SceneModelImpl>()) {
+  const SceneModelImpl& p = *previous.impl_;
+  SceneModelImpl& s = *impl_;
+  if (vertices.size() != p.mesh.vertices.size())
+    throw MeshError("refit: " + std::to_string(vertices.size()) + " vertices for a topology of " +
+                    std::to_string(p.mesh.vertices.size()));
+  for (size_t i = 0; i < vertices.size(); ++i)
+    if (!vertices[i].allFinite()) throw MeshError("mesh: vertex " + std::to_string(i) + " is not finite");
+  for (size_t t = 0; t < p.mesh.triangles.size(); ++t) {
+    const Eigen::Vector3i& f = p.mesh.triangles[t];
+    if ((vertices[f(1)] - vertices[f(0)]).cross(vertices[f(2)] - vertices[f(0)]).norm() < 1e-14)
+      throw MeshError("refit: triangle " + std::to_string(t) + " became degenerate");
+  }
+  s.mesh.vertices = std::move(vertices);
+  s.mesh.triangles = p.mesh.triangles;
+  s.mesh.part = p.mesh.part;
+  s.crease_deg = p.crease_deg;
+  s.topology = p.topology;
+  compute_geometry(s);
+  // A copy of the tree refitted bottom-up to the moved vertices (the old model may still be
+  // in use by the loop). Fresh fitter and splitter: the copy would share the old ones.
+  s.bvh = std::make_shared<fcl::BVHModel<fcl::OBBd>>(*p.bvh);
+  s.bvh->bv_fitter.reset(new fcl::detail::BVFitter<fcl::OBBd>());
+  s.bvh->bv_splitter.reset(new fcl::detail::BVSplitter<fcl::OBBd>(fcl::detail::SPLIT_METHOD_MEAN));
+  const std::vector<fcl::Vector3d> verts(s.mesh.vertices.begin(), s.mesh.vertices.end());
+  if (s.bvh->beginReplaceModel() != fcl::BVH_OK || s.bvh->replaceSubModel(verts) != fcl::BVH_OK ||
+      s.bvh->endReplaceModel(true, true) != fcl::BVH_OK)
+    throw MeshError("refit: FCL refused to refit the BVH");
+  s.object = std::make_unique<fcl::CollisionObjectd>(s.bvh, fcl::Transform3d::Identity());
+}
+
+bool SceneModel::same_topology(const TriangleMesh& mesh) const {
+  const TriangleMesh& m = impl_->mesh;
+  return impl_->report.degenerate_removed == 0 && mesh.vertices.size() == m.vertices.size() &&
+         mesh.triangles == m.triangles && (mesh.part == m.part || (mesh.part.empty() && !m.part.empty() &&
+                                           std::all_of(m.part.begin(), m.part.end(), [](int q) { return q == 0; })));
 }
 
 SceneModel::~SceneModel() = default;
@@ -227,6 +320,11 @@ struct SprQueryImpl {
   std::vector<int> candidates;  // triangles of the last gather
   // proxy history
   bool have_proxy = false;
+  // After a scene swap: the proxy held outside the old surface may overlap the new one (a
+  // sensed surface moves and has noise); the next query pushes it out first. Without this
+  // it stays embedded — every sweep starts touching, the proxy cannot move, each query runs
+  // all its rounds (0.3 ms instead of 12 µs, found by palpate_sensing_bench) and drags.
+  bool recheck = false;
   bool proxy_touching = false;
   Eigen::Vector3d proxy = Eigen::Vector3d::Zero();
   Eigen::Vector3d tangential = Eigen::Vector3d::Zero();  // friction deflection of the last query
@@ -453,6 +551,7 @@ void SprQuery::continue_from(const SprQuery& previous) {
   q.proxy_touching = p.proxy_touching;
   q.last_normal = p.last_normal;
   q.proxy = p.proxy;
+  q.recheck = p.have_proxy;
   q.clear_trail();
   for (int i = 0; i < p.trail_n && i < static_cast<int>(q.trail.size()); ++i) {
     const int cap = static_cast<int>(p.trail.size());
@@ -469,17 +568,23 @@ const ContactResult& SprQuery::query(const Eigen::Vector3d& p, const Eigen::Vect
   const double rad = options_.radius;
 
   if (options_.strategy == Strategy::proxy) {
-    if (!q.have_proxy) {
-      // First pose: start the proxy at the tip, pushed out if the tip already overlaps.
+    if (!q.have_proxy || q.recheck) {
+      // First pose: start the proxy at the tip, pushed out if the tip already overlaps. After
+      // a scene swap: keep the proxy, pushed out if it overlaps the new surface.
+      const bool first = !q.have_proxy;
+      const Eigen::Vector3d x0 = first ? p : q.proxy;
       q.have_proxy = true;
-      q.proxy = p;
-      if (q.gather_sphere(p, rad, r.truncated) > 0) {
-        const Nearest n = q.nearest(p);
-        const Eigen::Vector3d dvec = p - n.point;
+      q.recheck = false;
+      q.proxy = x0;
+      if (q.gather_sphere(x0, rad, r.truncated) > 0) {
+        const Nearest n = q.nearest(x0);
+        const Eigen::Vector3d dvec = x0 - n.point;
         const bool inside = dvec.dot(q.pseudonormal(n)) < 0;
-        const Eigen::Vector3d u = n.distance > 1e-12 ? Eigen::Vector3d((inside ? -1.0 : 1.0) * dvec / n.distance)
-                                                     : Eigen::Vector3d(q.pseudonormal(n).normalized());
-        q.proxy = n.point + (rad + 1e-7) * u;
+        if (first || inside || n.distance < rad - 1e-7) {
+          const Eigen::Vector3d u = n.distance > 1e-12 ? Eigen::Vector3d((inside ? -1.0 : 1.0) * dvec / n.distance)
+                                                       : Eigen::Vector3d(q.pseudonormal(n).normalized());
+          q.proxy = n.point + (rad + 1e-7) * u;
+        }
       }
     }
     const Eigen::Vector3d previous = q.proxy;

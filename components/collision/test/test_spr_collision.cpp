@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -301,4 +302,99 @@ TEST(SprQueryAllocation, NoStrategyAllocatesPerQueryOnceConstructed) {
     EXPECT_EQ(allocations, 0u) << to_string(s);
     EXPECT_GT(contacts, 2000u) << to_string(s) << ": the queries touched the mesh";
   }
+}
+
+namespace {
+/// A wavy sheet z = a·sin(kx)·cos(ky) + lift over plane()'s grid: a sensed surface that moves.
+TriangleMesh wavy(double phase, double lift, double step = 0.002) {
+  TriangleMesh m = plane(0.05, step);
+  for (auto& v : m.vertices) v.z() = 0.003 * std::sin(60 * v.x() + phase) * std::cos(40 * v.y()) + lift;
+  return m;
+}
+}  // namespace
+
+TEST(SceneRefit, ARefittedModelAnswersLikeARebuiltOne) {
+  const SceneModel before(wavy(0, 0));
+  const TriangleMesh moved = wavy(0.7, 0.002);
+  ASSERT_TRUE(before.same_topology(moved));
+  const SceneModel refit(before, moved.vertices);
+  const SceneModel rebuilt(moved);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> xy(-0.04, 0.04), z(-0.004, 0.02);
+  for (Strategy strategy : {Strategy::nearest, Strategy::proxy}) {
+    SprQuery qa(refit, 0.005, strategy), qb(rebuilt, 0.005, strategy);
+    int contacts = 0;
+    for (int i = 0; i < 400; ++i) {
+      const Vector3d p(xy(rng), xy(rng), z(rng));
+      qa.reset(), qb.reset();  // each point on its own: the proxy's history is not the subject
+      const ContactResult a = qa.query(p, Vector3d::Zero()), b = qb.query(p, Vector3d::Zero());
+      ASSERT_EQ(a.in_contact, b.in_contact) << to_string(strategy) << " at " << p.transpose();
+      if (!a.in_contact) continue;
+      ++contacts;
+      // (The proxy's settle rounds see the triangles in BVH order, which differs: 1 µm, 0.06°.)
+      EXPECT_NEAR(a.depth, b.depth, 1e-6) << to_string(strategy);
+      EXPECT_LT((a.normal - b.normal).norm(), 2e-3) << to_string(strategy);
+    }
+    EXPECT_GT(contacts, 50) << to_string(strategy);  // the points did probe the surface
+  }
+  // The old model is untouched (the loop may still be querying it).
+  const SceneModel fresh(wavy(0, 0));
+  SprQuery q(before, 0.005, Strategy::nearest), qf(fresh, 0.005, Strategy::nearest);
+  const ContactResult r = q.query(Vector3d(0, 0, 0.004), Vector3d::Zero());
+  EXPECT_TRUE(r.in_contact);
+  EXPECT_NEAR(r.depth, qf.query(Vector3d(0, 0, 0.004), Vector3d::Zero()).depth, 1e-12);
+}
+
+TEST(SceneRefit, ChangedTopologyOrBadVerticesAreRefused) {
+  const SceneModel before(wavy(0, 0));
+  TriangleMesh other = wavy(0, 0);
+  std::swap(other.triangles[10](0), other.triangles[10](1));
+  EXPECT_FALSE(before.same_topology(other));
+  EXPECT_FALSE(before.same_topology(wavy(0, 0, 0.0025)));
+  std::vector<Vector3d> v = wavy(0.3, 0).vertices;
+  v.pop_back();
+  EXPECT_THROW(SceneModel(before, v), MeshError);
+  v = wavy(0.3, 0).vertices;
+  v[5].x() = NAN;
+  EXPECT_THROW(SceneModel(before, v), MeshError);
+  v = wavy(0.3, 0).vertices;
+  const Eigen::Vector3i f = before.mesh().triangles[0];
+  v[f(1)] = v[f(0)];
+  EXPECT_THROW(SceneModel(before, v), MeshError);
+}
+
+TEST(SceneRefit, RefitIsCheaperThanARebuild) {  // prints the figures; speed is the bench's job
+  const SceneModel before(wavy(0, 0, 0.0005));  // 80 000 triangles
+  const TriangleMesh moved = wavy(0.5, 0.001, 0.0005);
+  const auto t0 = std::chrono::steady_clock::now();
+  const SceneModel refit(before, moved.vertices);
+  const auto t1 = std::chrono::steady_clock::now();
+  const SceneModel rebuilt(moved);
+  const auto t2 = std::chrono::steady_clock::now();
+  std::printf("%zu triangles: refit %.1f ms, rebuild %.1f ms\n", moved.triangles.size(),
+              std::chrono::duration<double, std::milli>(t1 - t0).count(),
+              std::chrono::duration<double, std::milli>(t2 - t1).count());
+  EXPECT_EQ(refit.mesh().triangles.size(), rebuilt.mesh().triangles.size());
+}
+
+TEST(SprProxy, AfterASwapToARaisedSurfaceTheProxyIsPushedOutAndStillSlides) {
+  // A sensed surface rises 0.5 mm between two meshes (breathing, noise) under a resting
+  // proxy: the proxy must end up outside the new surface and keep following the tip.
+  // Before the fix it stayed embedded and stuck: depth stayed 2 mm and it never slid.
+  TriangleMesh low = plane(0.05, 0.002), high = low;
+  for (auto& v : high.vertices) v.z() = 0.0005;
+  const SceneModel a(low), b(high);
+  const double r = 0.005;
+  SprQuery qa(a, r, Strategy::proxy), qb(b, r, Strategy::proxy);
+  const Vector3d tip(0, 0, r - 0.002);
+  for (int i = 0; i < 5; ++i) qa.query(Vector3d(0, 0, 0.02 - 0.004 * i), Vector3d::Zero());
+  ASSERT_NEAR(qa.query(tip, Vector3d::Zero()).depth, 0.002, 1e-6);
+  qb.continue_from(qa);
+  ContactResult c = qb.query(tip, Vector3d::Zero());
+  EXPECT_TRUE(c.in_contact);
+  EXPECT_NEAR(c.depth, 0.0025, 1e-5);         // measured from the raised surface
+  EXPECT_GE(c.proxy.z(), 0.0005 + r - 1e-6);  // outside it
+  for (int i = 1; i <= 20; ++i) c = qb.query(tip + Vector3d(0.0005 * i, 0, 0), Vector3d::Zero());
+  EXPECT_NEAR(c.proxy.x(), 0.01, 1e-5);  // slid along with the tip
+  EXPECT_NEAR(c.depth, 0.0025, 1e-5);
 }

@@ -155,6 +155,39 @@ collision::TriangleMesh mesh_cloud(const pcl::PointCloud<pcl::PointXYZ>& in, con
       cloud = out;
     }
   }
+  if (organized && o.bin_px > 1) {
+    // n × n blocks → one point: the mean of the block's points on the surface of the valid
+    // pixel nearest its centre (within smooth_max_jump_m, so a block across a depth edge
+    // does not average two surfaces). Uses every pixel (noise falls as 1/n) and cuts the
+    // mesh n² times: a 640 × 480 frame becomes geometry fast enough for the loop.
+    const int n = o.bin_px, w = static_cast<int>(cloud->width), h = static_cast<int>(cloud->height);
+    const int bw = w / n, bh = h / n;
+    if (bw < 2 || bh < 2) throw CloudError("point cloud: bin_px " + std::to_string(n) + " leaves fewer than 2 x 2 points");
+    pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>(bw, bh));
+    out->is_dense = false;
+    for (int br = 0; br < bh; ++br)
+      for (int bc = 0; bc < bw; ++bc) {
+        float ref = NAN, best = INFINITY;
+        for (int r = br * n; r < br * n + n; ++r)
+          for (int c = bc * n; c < bc * n + n; ++c) {
+            const float z = cloud->points[r * w + c].z;
+            const float d = std::abs(r - br * n - (n - 1) / 2.0f) + std::abs(c - bc * n - (n - 1) / 2.0f);
+            if (std::isfinite(z) && d < best) best = d, ref = z;
+          }
+        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+        int count = 0;
+        if (std::isfinite(ref))
+          for (int r = br * n; r < br * n + n; ++r)
+            for (int c = bc * n; c < bc * n + n; ++c) {
+              const pcl::PointXYZ& p = cloud->points[r * w + c];
+              if (std::isfinite(p.z) && std::abs(p.z - ref) < o.smooth_max_jump_m) sum += p.getVector3fMap().cast<double>(), ++count;
+            }
+        pcl::PointXYZ& q = out->points[br * bw + bc];
+        if (count == 0) q.x = q.y = q.z = std::numeric_limits<float>::quiet_NaN();
+        else q.getVector3fMap() = (sum / count).cast<float>();
+      }
+    cloud = out;
+  }
   if (organized && o.smooth_px > 0) {
     // Depth noise would tilt every small triangle (σ 0.5 mm over 1–2 mm pixels is ±15°),
     // which the hand feels as a rough surface: average the depth over valid neighbours on the

@@ -74,6 +74,14 @@ class SceneModel {
   /// Validates (throws MeshError) and builds the BVH. crease_deg: faces meeting at a larger
   /// dihedral angle do not share corner normals (force shading stops there).
   explicit SceneModel(TriangleMesh mesh, double crease_deg = 30);
+  /// Refit: `previous`'s triangles with moved vertices (a sensed surface that moved but kept
+  /// its topology). Reuses the adjacency, refits a copy of the BVH bottom-up instead of
+  /// building one; `previous` stays usable. Throws MeshError if the vertex count differs, a
+  /// vertex is not finite or a triangle became degenerate (then build a new model).
+  SceneModel(const SceneModel& previous, std::vector<Eigen::Vector3d> vertices);
+  /// True when `mesh` (before validation) has this model's triangles and vertex count, so
+  /// the refit constructor applies.
+  bool same_topology(const TriangleMesh& mesh) const;
   ~SceneModel();
   const TriangleMesh& mesh() const;
   const MeshReport& report() const;

@@ -60,6 +60,7 @@ struct MeshingOptions {
   double voxel_m = 0;          ///< unorganized: voxel grid leaf (0 = off)
   int outlier_k = 0;           ///< unorganized: statistical outlier removal neighbours (0 = off)
   double outlier_std = 1.0;
+  int bin_px = 1;              ///< organized: average n × n pixel blocks into one point first (1 = off)
   int organized_step = 1;      ///< organized: mesh every n-th pixel (OrganizedFastMesh pixel step)
   int smooth_px = 2;           ///< organized: mean depth over (2n+1)² valid neighbours (0 = off)
   double smooth_max_jump_m = 0.005;  ///< ...that are within this depth of the pixel (keeps edges)

@@ -1,0 +1,360 @@
+// palpate_sensing_bench: how long a depth frame takes to become geometry in the haptic loop,
+// stage by stage, and what swapping live meshes in does to the contact query.
+//
+// Part 1, sensor frame → new geometry (issue 5: ≤ 33 ms p95 at 640 × 480). One thread runs
+// the path the graph runs, with both DDS hops over loopback (the camera's PointCloud2 to
+// perception, perception's SceneMesh to collision; palpate's layer, --backend):
+//   cloud hop  → extract (layout check, xyz) → filter (bin, smooth) → mesh (OrganizedFastMesh)
+//   → clean (NaN vertices, long edges) → mesh hop (fill + DDS) → geometry (collision's
+//   builder: message → part, merge with the file scene, BVH build, or refit when the
+//   topology is unchanged, and the query buffers)
+// for several bin sizes (bin_px). The camera moves ±1.5 mm along its axis (a breathing
+// surface). Rendering the frame is the sensor's own time: printed, not counted.
+//
+// Part 2, swaps vs no swaps: a 1 kHz loop thread (absolute deadlines) queries the scene
+// while the tip slides over the sensed surface; first without swaps, then with a builder
+// thread at nice 10 swapping a new model in at the sensor rate (atomic hand-over, as the
+// collision component does). Prints the query p50/p99 and the deadline misses of both.
+//
+// usage: palpate_sensing_bench [--quick] [--frames N] [--backend fastdds|cyclonedds]
+//                              [--domain D] [--seconds S] [--bins 1,2,4,8]
+#include <palpate/depth_camera.hpp>
+#include <palpate/dds/participant.hpp>
+#include <palpate/dds/subscription.hpp>
+#include <palpate/msgs.hpp>
+#include <palpate/point_cloud.hpp>
+#include <palpate/scene_io.hpp>
+#include <palpate/spr_collision.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <cstring>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <time.h>
+#include <unistd.h>
+
+using namespace palpate;
+using PointCloud2 = sensor_msgs::msg::dds_::PointCloud2_;
+using SceneMesh = palpate_msgs::msg::dds_::SceneMesh_;
+
+namespace {
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5))];
+}
+
+// One DDS hop: publish on one participant, wait for the callback on another.
+template <typename T>
+class Hop {
+ public:
+  Hop(dds::Participant& a, dds::Participant& b, const std::string& topic, const dds::QosProfile& q)
+      : pub_(a, topic, q), sub_(b, topic, q, [this](const T& m, const dds::SampleInfo&) {
+          std::lock_guard<std::mutex> l(mutex_);
+          received_ = m;
+          ++count_;
+          cv_.notify_one();
+        }) {}
+  bool wait_matched(double timeout_s) {
+    const double end = now_s() + timeout_s;
+    while (pub_.matched() < 1 && now_s() < end) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    return pub_.matched() >= 1;
+  }
+  /// Publishes and returns the received copy (false on a 2 s timeout: a lost sample).
+  bool send(const T& m, T& out) {
+    std::unique_lock<std::mutex> l(mutex_);
+    const uint64_t before = count_;
+    l.unlock();
+    pub_.publish(m);
+    l.lock();
+    if (!cv_.wait_for(l, std::chrono::seconds(2), [&] { return count_ > before; })) return false;
+    std::swap(out, received_);
+    return true;
+  }
+
+ private:
+  dds::Publisher<T> pub_;
+  dds::Subscription<T> sub_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  T received_;
+  uint64_t count_ = 0;
+};
+
+PointCloud2 cloud_message(const sensors::CameraModel& m) {
+  PointCloud2 msg;
+  msg.header().frame_id("camera");
+  msg.height(m.height);
+  msg.width(m.width);
+  msg.point_step(12);
+  msg.row_step(12 * m.width);
+  const char* names[] = {"x", "y", "z"};
+  for (uint32_t k = 0; k < 3; ++k) {
+    sensor_msgs::msg::dds_::PointField_ f;
+    f.name(names[k]);
+    f.offset(4 * k);
+    f.datatype(7);
+    f.count(1);
+    msg.fields().push_back(f);
+  }
+  msg.data().resize(static_cast<size_t>(12) * m.width * m.height);
+  return msg;
+}
+
+void fill_mesh(const collision::TriangleMesh& mesh, SceneMesh& m) {
+  m.id("sensed");
+  m.header().frame_id("PSM1_base");
+  m.pose().orientation().w(1);
+  m.mesh().vertices().resize(mesh.vertices.size());
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    auto& p = m.mesh().vertices()[i];
+    p.x(mesh.vertices[i].x()), p.y(mesh.vertices[i].y()), p.z(mesh.vertices[i].z());
+  }
+  m.mesh().triangles().resize(mesh.triangles.size());
+  for (size_t i = 0; i < mesh.triangles.size(); ++i) {
+    const auto& f = mesh.triangles[i];
+    m.mesh().triangles()[i].vertex_indices(
+        {static_cast<uint32_t>(f(0)), static_cast<uint32_t>(f(1)), static_cast<uint32_t>(f(2))});
+  }
+}
+
+collision::ScenePart to_part(const SceneMesh& m, const Eigen::Isometry3d& X_SC) {
+  collision::ScenePart p;
+  p.id = m.id();
+  p.X_SK = X_SC;
+  p.mesh.vertices.reserve(m.mesh().vertices().size());
+  for (const auto& v : m.mesh().vertices()) p.mesh.vertices.emplace_back(v.x(), v.y(), v.z());
+  for (const auto& t : m.mesh().triangles()) {
+    const auto& i = t.vertex_indices();
+    p.mesh.triangles.emplace_back(static_cast<int>(i[0]), static_cast<int>(i[1]), static_cast<int>(i[2]));
+  }
+  return p;
+}
+
+struct Built {
+  std::unique_ptr<collision::SceneModel> model;
+  std::unique_ptr<collision::SprQuery> query;
+};
+
+struct Stage {
+  const char* name;
+  std::vector<double> s;
+};
+}  // namespace
+
+int main(int argc, char** argv) {
+  int frames = 30, domain = 93;
+  double seconds = 8;
+  std::string backend = "fastdds", bins = "1,2,4,8";
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--quick") frames = 10, seconds = 3;
+    else if (a == "--frames" && i + 1 < argc) frames = std::max(2, std::atoi(argv[++i]));
+    else if (a == "--seconds" && i + 1 < argc) seconds = std::atof(argv[++i]);
+    else if (a == "--backend" && i + 1 < argc) backend = argv[++i];
+    else if (a == "--domain" && i + 1 < argc) domain = std::atoi(argv[++i]);
+    else if (a == "--bins" && i + 1 < argc) bins = argv[++i];
+    else {
+      std::fprintf(stderr, "usage: palpate_sensing_bench [--quick] [--frames N] [--backend fastdds|cyclonedds] "
+                           "[--domain D] [--seconds S] [--bins 1,2,4,8]\n");
+      return 2;
+    }
+  }
+  if (backend != "fastdds" && backend != "cyclonedds") {
+    std::fprintf(stderr, "palpate_sensing_bench: unknown backend '%s' (fastdds or cyclonedds)\n", backend.c_str());
+    return 2;
+  }
+  const std::string root = PALPATE_SOURCE_DIR;
+  const auto file_parts = collision::load_scene_file(root + "/config/scenes/default.yaml", root);
+  sensors::CameraModel cam;  // 640 × 480, f 525 px: the camera component's default
+  sensors::DepthCamera camera(collision::merge(file_parts), cam, 7);
+  // The camera component's default pose: 0.11 m above the organ's top, looking down.
+  const Eigen::Isometry3d X_SC = collision::pose_from_xyz_rpy(Eigen::Vector3d(0, 0, -0.02), Eigen::Vector3d(M_PI, 0, 0));
+
+  dds::ParticipantOptions o;
+  o.backend = backend == "fastdds" ? dds::Backend::fast_dds : dds::Backend::cyclone_dds;
+  o.domain_id = domain;
+  auto camera_side = dds::Participant::create(o);
+  auto perception_side = dds::Participant::create(o);
+  auto collision_side = dds::Participant::create(o);
+  dds::QosProfile reliable = dds::ros2_default();  // one sample at a time: reliable, no loss
+  reliable.depth = 1;
+  const std::string prefix = "/bench" + std::to_string(getpid());
+  Hop<PointCloud2> cloud_hop(*camera_side, *perception_side, prefix + "/points", reliable);
+  Hop<SceneMesh> mesh_hop(*perception_side, *collision_side, prefix + "/scene_mesh", reliable);
+  if (!cloud_hop.wait_matched(10) || !mesh_hop.wait_matched(10)) {
+    std::fprintf(stderr, "palpate_sensing_bench: the loopback DDS endpoints did not match\n");
+    return 1;
+  }
+
+  std::printf("# palpate_sensing_bench: %d × %d frames, %s, both hops over loopback DDS\n\n", cam.width, cam.height,
+              backend.c_str());
+  std::printf("| bin_px | triangles | render | cloud hop | extract | filter | mesh | clean | mesh hop | geometry | "
+              "refits | total p50 | total p95 | ≤ 33 ms |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  PointCloud2 cloud_msg = cloud_message(cam), cloud_in;
+  std::vector<float> xyz;
+  pcl::PointCloud<pcl::PointXYZ> points;
+  std::vector<collision::TriangleMesh> swap_meshes;  // part 2's frames (the largest bin ≤ 4)
+  int swap_bin = 0;
+  std::stringstream list(bins);
+  for (std::string item; std::getline(list, item, ',');) {
+    const int bin = std::atoi(item.c_str());
+    if (bin < 1 || bin > 16) continue;
+    perception::MeshingOptions mo;
+    mo.bin_px = bin;
+    mo.smooth_px = bin >= 4 ? 1 : 2;  // binning already averages n² pixels
+    mo.max_edge_m = 0.01;
+    const int n_frames = bin == 1 ? std::min(frames, 4) : frames;  // full resolution: seconds per frame
+    Stage st[] = {{"render", {}}, {"cloud", {}}, {"extract", {}}, {"filter", {}}, {"mesh", {}},
+                  {"clean", {}},  {"hop", {}},   {"geometry", {}}, {"total", {}}};
+    std::unique_ptr<collision::SceneModel> current;
+    std::vector<int> no_part;
+    size_t triangles = 0;
+    int refits = 0;
+    std::vector<collision::TriangleMesh> kept;
+    for (int k = 0; k < n_frames; ++k) {
+      Eigen::Isometry3d X = X_SC;
+      X.translation() += X_SC.linear().col(2) * 0.0015 * std::sin(2 * M_PI * k / 40.0);
+      double t = now_s();
+      camera.render(X, xyz);
+      st[0].s.push_back(now_s() - t);
+      const double t0 = now_s();  // the frame is taken
+      std::memcpy(cloud_msg.data().data(), xyz.data(), xyz.size() * sizeof(float));
+      if (!cloud_hop.send(cloud_msg, cloud_in)) {
+        std::fprintf(stderr, "lost a cloud\n");
+        return 1;
+      }
+      t = now_s();
+      st[1].s.push_back(t - t0);
+      perception::CloudView v;
+      v.height = cloud_in.height(), v.width = cloud_in.width(), v.point_step = cloud_in.point_step();
+      v.row_step = cloud_in.row_step();
+      for (const auto& f : cloud_in.fields()) v.fields.push_back({f.name(), f.offset(), f.datatype(), f.count()});
+      v.data = cloud_in.data().data(), v.size = cloud_in.data().size();
+      perception::extract_xyz(v, perception::check_layout(v), points);
+      st[2].s.push_back(now_s() - t);
+      perception::StageTimes times;
+      const collision::TriangleMesh mesh = perception::mesh_cloud(points, mo, &times);
+      st[3].s.push_back(times.filter_s), st[4].s.push_back(times.mesh_s), st[5].s.push_back(times.clean_s);
+      t = now_s();
+      SceneMesh out, in;
+      fill_mesh(mesh, out);
+      if (!mesh_hop.send(out, in)) {
+        std::fprintf(stderr, "lost a mesh\n");
+        return 1;
+      }
+      const double t_hop = now_s();
+      st[6].s.push_back(t_hop - t);
+      // Collision's builder (its scene is the sensed mesh alone, as in the sensed graph);
+      // refit when only the vertices moved.
+      std::vector<collision::ScenePart> parts{to_part(in, X_SC)};
+      collision::TriangleMesh merged = collision::merge(parts);
+      Built b;
+      if (current && current->same_topology(merged)) {
+        b.model = std::make_unique<collision::SceneModel>(*current, std::move(merged.vertices));
+        ++refits;
+      } else {
+        b.model = std::make_unique<collision::SceneModel>(std::move(merged));
+      }
+      b.query = std::make_unique<collision::SprQuery>(*b.model, collision::SprOptions{});
+      const double t_end = now_s();
+      st[7].s.push_back(t_end - t_hop);
+      st[8].s.push_back(t_end - t0);
+      triangles = mesh.triangles.size();
+      current = std::move(b.model);
+      if (bin <= 4 && bin >= swap_bin && kept.size() < 20) kept.push_back(current->mesh());
+    }
+    if (bin <= 4 && bin >= swap_bin) swap_bin = bin, swap_meshes = std::move(kept);
+    const double p95 = percentile(st[8].s, 0.95);
+    std::printf("| %d | %zu |", bin, triangles);
+    for (int i = 0; i < 8; ++i) std::printf(" %.1f |", percentile(st[i].s, 0.5) * 1e3);
+    std::printf(" %d/%d | %.1f ms | %.1f ms | %s |\n", refits, n_frames - 1, percentile(st[8].s, 0.5) * 1e3, p95 * 1e3,
+                p95 <= 0.033 ? "PASS" : "FAIL");
+    std::fflush(stdout);
+  }
+  std::printf("\nStage columns are medians (ms) over the frames (4 at bin 1); total = frame taken → geometry "
+              "ready to swap in.\n");
+
+  if (swap_meshes.size() < 2) return 0;
+  // ---- part 2: the loop with and without swaps ------------------------------------------
+  std::printf("\n## The 1 kHz contact query with and without live-mesh swaps (bin_px %d, %zu triangles)\n\n", swap_bin,
+              swap_meshes[0].triangles.size());
+  std::printf("| swaps | queries | query p50 | query p99 | query max | deadline misses | swaps done |\n|---|---|---|---|---|---|---|\n");
+  for (int mode = 0; mode < 3; ++mode) {  // 0: no builder, 1: builds without swapping, 2: builds and swaps
+    const bool with_swaps = mode > 0;
+    std::atomic<Built*> ready{nullptr}, retired{nullptr};
+    Built* current = new Built;
+    current->model = std::make_unique<collision::SceneModel>(swap_meshes[0]);
+    current->query = std::make_unique<collision::SprQuery>(*current->model, collision::SprOptions{});
+    std::atomic<bool> stop{false};
+    std::atomic<int> swaps{0};
+    std::thread builder([&] {
+      setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
+      const collision::SceneModel first(swap_meshes[0]);  // refit source for frames of its topology
+      for (size_t k = 1; !stop.load(); ++k) {
+        const auto next_frame = std::chrono::steady_clock::now() + std::chrono::microseconds(33333);
+        delete retired.exchange(nullptr);
+        if (with_swaps) {
+          const collision::TriangleMesh& m = swap_meshes[k % swap_meshes.size()];
+          auto b = std::make_unique<Built>();
+          if (first.same_topology(m)) b->model = std::make_unique<collision::SceneModel>(first, m.vertices);
+          else b->model = std::make_unique<collision::SceneModel>(m);
+          b->query = std::make_unique<collision::SprQuery>(*b->model, collision::SprOptions{});
+          if (mode == 2) delete ready.exchange(b.release());
+          swaps.fetch_add(1);
+        }
+        std::this_thread::sleep_until(next_frame);
+      }
+    });
+    std::vector<double> q;
+    q.reserve(static_cast<size_t>(seconds * 1000) + 10);
+    int misses = 0;
+    timespec next;
+    clock_gettime(CLOCK_MONOTONIC, &next);
+    const int n = static_cast<int>(seconds * 1000);
+    for (int i = 0; i < n; ++i) {
+      next.tv_nsec += 1000000;
+      if (next.tv_nsec >= 1000000000) next.tv_nsec -= 1000000000, ++next.tv_sec;
+      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+      const double t = now_s();
+      if (retired.load() == nullptr) {  // take a new scene, hand the old one back
+        if (Built* b = ready.exchange(nullptr)) {
+          b->query->continue_from(*current->query);
+          retired.store(current);
+          current = b;
+        }
+      }
+      // The tip slides across the organ's top, pressing 2 mm into the sensed surface.
+      const double phase = 2 * M_PI * i / 2000.0;
+      const Eigen::Vector3d p(0.02 * std::sin(phase), 0.01 * std::cos(phase), -0.132 + 0.015 - 0.002);
+      current->query->query(p, Eigen::Vector3d::Zero());
+      const double done = now_s();
+      q.push_back(done - t);
+      timespec end;
+      clock_gettime(CLOCK_MONOTONIC, &end);
+      const double late = (end.tv_sec - next.tv_sec) + (end.tv_nsec - next.tv_nsec) * 1e-9;
+      if (late > 0.001) ++misses;  // finished after the next period began
+    }
+    stop.store(true);
+    builder.join();
+    delete current;
+    delete ready.exchange(nullptr);
+    delete retired.exchange(nullptr);
+    std::printf("| %s | %zu | %.1f µs | %.1f µs | %.1f µs | %d | %d |\n", mode == 0 ? "none" : mode == 1 ? "built, not swapped" : "30 Hz", q.size(),
+                percentile(q, 0.5) * 1e6, percentile(q, 0.99) * 1e6, percentile(q, 1.0) * 1e6, misses, swaps.load());
+    std::fflush(stdout);
+  }
+  std::printf("\nA deadline miss: the query finished more than one period after its release.\n");
+  return 0;
+}

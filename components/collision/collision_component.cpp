@@ -21,6 +21,10 @@
 // them to the builder thread; the builder validates, builds the BVH and the query buffers,
 // and hands the finished scene over through an atomic pointer. The loop picks it up at its
 // next pose (the proxy carries over) and hands the old one back for the builder to free.
+// A mesh that only moved (same triangles, e.g. a sensed surface breathing) is refitted —
+// the previous model's adjacency and a copy of its BVH with new extents — not rebuilt.
+// Meshes arriving faster than the builder keeps up replace their pending predecessor of the
+// same id (the newest counts), and /palpate/scene is re-announced at most once a second.
 #include <palpate/component.hpp>
 #include <palpate/msgs.hpp>
 #include <palpate/pose_msgs.hpp>
@@ -36,6 +40,7 @@
 #include <mutex>
 #include <thread>
 
+#include <malloc.h>
 #include <semaphore.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
@@ -69,9 +74,16 @@ class CollisionComponent : public Component {
     std::unique_ptr<collision::SceneModel> model;
     std::unique_ptr<collision::SprQuery> query;
     size_t triangles = 0;
+    int64_t stamp_ns = 0;  // newest stamp among the topic meshes it holds (0: none)
   };
 
   void on_configure() override {
+    // Scene builds allocate and free tens of MB per sensed mesh. glibc hands blocks that
+    // big back to the kernel at once (mmap/munmap), and every next build faults them in
+    // again: 22 of 26 ms of a 16k-triangle refit on this VM (palpate_sensing_bench).
+    // Keep them in the heap instead (process-wide; memory stays reserved for reuse).
+    mallopt(M_MMAP_THRESHOLD, 64 << 20);
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
     const std::string scene = params().declare_string(
         "scene", "config/scenes/default.yaml", "scene file placing meshes in the PSM base frame (\"\" = none)");
     options_.radius = params().declare("radius", 0.015, "m", 0.001, 0.1, "SPR radius (paper: 15 mm)");
@@ -102,6 +114,7 @@ class CollisionComponent : public Component {
         throw ParameterError(context().name + ": scene: " + e.what());
       }
       current_ = build(parts_).release();
+      last_built_ = current_;
     }
     builder_ = std::thread([this] { run_builder(); });
     mesh_sub_ = make_subscription<SceneMesh>("scene_mesh", "/palpate/scene_mesh", "scene",
@@ -127,6 +140,15 @@ class CollisionComponent : public Component {
     latency_.summary(&f.latency_median_s, &f.latency_p99_s);
     std::lock_guard<std::mutex> lock(mutex_);
     std::string e = scene_error_;
+    if (builds_ + refits_ > 1) {  // live meshes: how they are taken in
+      char b[200];
+      double age_med = 0, age_p99 = 0;
+      swap_age_.summary(&age_med, &age_p99);
+      std::snprintf(b, sizeof b, "scene: %llu builds, %llu refits, last %.1f ms; mesh stamp → in the loop median %.1f ms, p99 %.1f ms",
+                    static_cast<unsigned long long>(builds_), static_cast<unsigned long long>(refits_), last_build_s_ * 1e3,
+                    age_med * 1e3, age_p99 * 1e3);
+      e += (e.empty() ? "" : "; ") + std::string(b);
+    }
     if (rejected_) e += (e.empty() ? "" : "; ") + std::string("rejected ") + std::to_string(rejected_) + " malformed pose(s)";
     if (truncated_) e += (e.empty() ? "" : "; ") + std::to_string(truncated_) + " truncated contact list(s)";
     f.last_error = e;
@@ -134,12 +156,29 @@ class CollisionComponent : public Component {
 
  private:
   std::unique_ptr<Scene> build(const std::vector<collision::ScenePart>& parts) {
+    const auto t0 = std::chrono::steady_clock::now();
     auto s = std::make_unique<Scene>();
-    s->model = std::make_unique<collision::SceneModel>(collision::merge(parts), crease_deg_);
+    collision::TriangleMesh merged = collision::merge(parts);
+    // The builder frees a scene only after the loop retired it, and the newest built one is
+    // never retired: last_built_ is alive here (and only read, as the loop does).
+    const collision::SceneModel* previous = last_built_ ? last_built_->model.get() : nullptr;
+    bool refit = false;
+    if (previous && previous->same_topology(merged)) {
+      try {
+        s->model = std::make_unique<collision::SceneModel>(*previous, merged.vertices);
+        refit = true;
+      } catch (const collision::MeshError&) {  // a triangle collapsed: build it anew
+      }
+    }
+    if (!s->model) s->model = std::make_unique<collision::SceneModel>(std::move(merged), crease_deg_);
     s->query = std::make_unique<collision::SprQuery>(*s->model, options_);
     s->triangles = s->model->mesh().triangles.size();
     if (s->model->report().degenerate_removed)
       note_error("removed " + std::to_string(s->model->report().degenerate_removed) + " degenerate triangle(s)");
+    for (const auto& [id, stamp] : stamps_) s->stamp_ns = std::max(s->stamp_ns, stamp);
+    std::lock_guard<std::mutex> lock(mutex_);
+    (refit ? refits_ : builds_) += 1;
+    last_build_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return s;
   }
 
@@ -213,6 +252,7 @@ class CollisionComponent : public Component {
     if (current_ && current_->query && next->query) next->query->continue_from(*current_->query);
     retired_.store(current_, std::memory_order_release);
     current_ = next;
+    if (next->stamp_ns) swap_age_.add((dds::now_ns() - next->stamp_ns) * 1e-9);
   }
 
   void clear_contact(const Eigen::Vector3d& p) {
@@ -230,7 +270,10 @@ class CollisionComponent : public Component {
   // ---- scene path: off the loop ------------------------------------------------------
   void on_mesh(const SceneMesh& m) {
     std::lock_guard<std::mutex> lock(mutex_);
-    pending_.push_back(m);
+    // A mesh not yet taken by the builder is superseded by a newer one of the same id.
+    auto it = std::find_if(pending_.begin(), pending_.end(), [&](const SceneMesh& p) { return p.id() == m.id(); });
+    if (it != pending_.end()) *it = m;
+    else pending_.push_back(m);
     wake_.notify_one();
   }
 
@@ -254,15 +297,16 @@ class CollisionComponent : public Component {
     while (!stop_) {
       wake_.wait_for(lock, std::chrono::milliseconds(20));
       delete retired_.exchange(nullptr, std::memory_order_acq_rel);  // the loop is done with it
-      if (announce_ && pending_.empty()) {
+      const auto now = std::chrono::steady_clock::now();
+      if (announce_ && now - last_announce_ >= std::chrono::seconds(1)) {
         announce_ = false;
+        last_announce_ = now;
         lock.unlock();
         announce_scene();
         lock.lock();
         continue;
       }
       if (pending_.empty()) continue;
-      announce_ = false;
       std::deque<SceneMesh> work;
       work.swap(pending_);
       lock.unlock();
@@ -273,6 +317,7 @@ class CollisionComponent : public Component {
           if (m.id().empty()) throw collision::MeshError("scene_mesh without an id");
           auto it = std::find_if(parts_.begin(), parts_.end(), [&](const auto& p) { return p.id == m.id(); });
           if (m.mesh().triangles().empty()) {  // removal
+            stamps_.erase(m.id());
             if (it != parts_.end()) parts_.erase(it), changed = true;
             continue;
           }
@@ -282,6 +327,7 @@ class CollisionComponent : public Component {
           collision::TriangleMesh check = p.mesh;
           collision::validate(check);  // reject before it can replace a good mesh
           revisions_[m.id()] = m.revision();
+          stamps_[m.id()] = to_ns(m.header().stamp());
           if (it != parts_.end()) *it = std::move(p);
           else parts_.push_back(std::move(p));
           changed = true;
@@ -298,9 +344,12 @@ class CollisionComponent : public Component {
         }
       }
       if (!error.empty()) note_error(error);
-      if (built) delete ready_.exchange(built.release(), std::memory_order_acq_rel);  // an unconsumed one is stale
-      if (changed) announce_scene();
+      if (built) {
+        last_built_ = built.get();
+        delete ready_.exchange(built.release(), std::memory_order_acq_rel);  // an unconsumed one is stale
+      }
       lock.lock();
+      if (changed) announce_ = true;  // announced when the meshes settle, or within a second
     }
   }
 
@@ -349,6 +398,12 @@ class CollisionComponent : public Component {
   // Builder state.
   std::vector<collision::ScenePart> parts_;
   std::map<std::string, uint32_t> revisions_;
+  std::map<std::string, int64_t> stamps_;
+  Scene* last_built_ = nullptr;  // the newest scene built (the refit source)
+  std::chrono::steady_clock::time_point last_announce_{};
+  uint64_t builds_ = 0, refits_ = 0;  // under mutex_
+  double last_build_s_ = 0;
+  LatencyWindow swap_age_;
   std::mutex mutex_;
   std::condition_variable wake_;
   std::deque<SceneMesh> pending_;

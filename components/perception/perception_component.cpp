@@ -8,7 +8,7 @@
 //           (meshing slower than the sensor drops clouds instead of queueing them)
 //   params  mesh_id, frame_id (scene frame S), sensor_xyz [m], sensor_rpy [rad] (X_SC, the
 //           sensor's registered pose), crop (bool), crop_min/crop_max [m, sensor frame],
-//           voxel_m, outlier_k, outlier_std, bin_px, organized_step, smooth_px, smooth_max_jump_m,
+//           voxel_m, outlier_k, outlier_std, bin_px, organized_step, stable_topology, smooth_px, smooth_max_jump_m,
 //           max_edge_m, greedy_radius_m
 //
 // A cloud with a bad layout (missing field, inconsistent steps or size, big-endian) is
@@ -68,6 +68,8 @@ class PerceptionComponent : public Component {
     o_.outlier_k = params().declare_int("outlier_k", 0, "", 0, 100, "unorganized clouds: outlier removal neighbours (0 = off)");
     o_.outlier_std = params().declare("outlier_std", 1.0, "", 0.1, 10, "outlier removal threshold (standard deviations)");
     o_.bin_px = params().declare_int("bin_px", 1, "px", 1, 16, "organized clouds: average n × n pixel blocks first (1 = off)");
+    o_.stable_topology = params().declare_bool("stable_topology", false,
+        "organized clouds: fixed triangle diagonals, so a moving surface keeps its topology (collision refits)");
     o_.organized_step = params().declare_int("organized_step", 1, "px", 1, 16, "organized clouds: mesh every n-th pixel");
     o_.smooth_px = params().declare_int("smooth_px", 2, "px", 0, 8, "organized clouds: depth smoothing half-width (0 = off)");
     o_.smooth_max_jump_m = params().declare("smooth_max_jump_m", 0.005, "m", 0, 1, "depth smoothing: neighbours within this depth");

@@ -109,6 +109,8 @@ TEST(CollisionComponent, ScenesFromTopicsAddRejectReplaceAndRemove) {
 
   meshes.publish(plate(3, -0.002));  // the same id, newer revision, 2 mm lower
   ASSERT_TRUE(until([](const ContactState& c) { return std::abs(c.penetration_depth() - 0.003) < 1e-9; }));
+  // Same triangles, moved vertices: refitted, not rebuilt (and reported).
+  EXPECT_NE(comp->figures().last_error.find("scene: 1 builds, 1 refits"), std::string::npos) << comp->figures().last_error;
 
   meshes.publish(plate(2, 0.004));  // an older revision: ignored
   std::this_thread::sleep_for(std::chrono::milliseconds(200));

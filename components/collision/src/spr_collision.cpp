@@ -146,10 +146,14 @@ void compute_geometry(SceneModelImpl& s) {
   const double cos_crease = std::cos(s.crease_deg * M_PI / 180);
   s.face_normal.resize(nt);
   s.vertex_normal.assign(V.size(), Eigen::Vector3d::Zero());
+  std::vector<std::array<double, 3>> angle(nt);  // each corner's angle, once (acos is the cost)
   for (size_t t = 0; t < nt; ++t) {
     const Eigen::Vector3i& f = T[t];
     s.face_normal[t] = (V[f(1)] - V[f(0)]).cross(V[f(2)] - V[f(0)]).normalized();
-    for (int k = 0; k < 3; ++k) s.vertex_normal[f(k)] += corner_angle(s.mesh, f, k) * s.face_normal[t];
+    for (int k = 0; k < 3; ++k) {
+      angle[t][k] = corner_angle(s.mesh, f, k);
+      s.vertex_normal[f(k)] += angle[t][k] * s.face_normal[t];
+    }
   }
   s.edge_normal.resize(nt);
   s.edge_smooth.resize(nt);
@@ -176,7 +180,7 @@ void compute_geometry(SceneModelImpl& s) {
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       for (int q = g.corner_begin[v]; q < g.corner_begin[v + 1]; ++q) {
         const auto [h, c] = g.corners[q];
-        if (s.face_normal[h].dot(s.face_normal[t]) >= cos_crease) sum += corner_angle(s.mesh, T[h], c) * s.face_normal[h];
+        if (s.face_normal[h].dot(s.face_normal[t]) >= cos_crease) sum += angle[h][c] * s.face_normal[h];
       }
       s.corner_normal[t][k] = sum.norm() > 1e-12 ? Eigen::Vector3d(sum.normalized()) : s.face_normal[t];
     }
@@ -195,6 +199,44 @@ void compute_geometry(SceneModelImpl& s) {
   s.centre = (lo + hi) / 2;
   s.extent = (hi - lo).norm() / 2;
 }
+}  // namespace
+
+namespace {
+// Sets box b (its axes kept) to bound the points.
+template <int N>
+void fit_extents(fcl::OBBd& b, const Eigen::Vector3d (&points)[N]) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
+  for (const Eigen::Vector3d& v : points) {
+    const Eigen::Vector3d l = b.axis.transpose() * v;
+    lo = lo.cwiseMin(l);
+    hi = hi.cwiseMax(l);
+  }
+  b.To = b.axis * ((lo + hi) / 2);
+  b.extent = (hi - lo) / 2;
+}
+
+void refit_obb_node(fcl::BVHModel<fcl::OBBd>& bvh, const TriangleMesh& m, int id) {
+  fcl::BVNode<fcl::OBBd>& node = bvh.getBV(id);
+  if (node.isLeaf()) {  // FCL's trees end in one triangle per leaf
+    const Eigen::Vector3i& f = m.triangles[node.primitiveId()];
+    const Eigen::Vector3d corners[3] = {m.vertices[f(0)], m.vertices[f(1)], m.vertices[f(2)]};
+    fit_extents(node.bv, corners);
+    return;
+  }
+  refit_obb_node(bvh, m, node.leftChild());
+  refit_obb_node(bvh, m, node.rightChild());
+  Eigen::Vector3d corners[16];
+  for (int c = 0; c < 2; ++c) {
+    const fcl::OBBd& k = bvh.getBV(c == 0 ? node.leftChild() : node.rightChild()).bv;
+    for (int i = 0; i < 8; ++i)
+      corners[8 * c + i] = k.To + k.axis * Eigen::Vector3d((i & 1 ? 1 : -1) * k.extent(0), (i & 2 ? 1 : -1) * k.extent(1),
+                                                            (i & 4 ? 1 : -1) * k.extent(2));
+  }
+  fit_extents(node.bv, corners);
+}
+
+void refit_obb(fcl::BVHModel<fcl::OBBd>& bvh, const TriangleMesh& m) { refit_obb_node(bvh, m, 0); }
+
 }  // namespace
 
 SceneModel::SceneModel(TriangleMesh mesh, double crease_deg) : impl_(std::make_unique<SceneModelImpl>()) {
@@ -235,15 +277,15 @@ SceneModel::SceneModel(const SceneModel& previous, std::vector<Eigen::Vector3d> 
   s.crease_deg = p.crease_deg;
   s.topology = p.topology;
   compute_geometry(s);
-  // A copy of the tree refitted bottom-up to the moved vertices (the old model may still be
-  // in use by the loop). Fresh fitter and splitter: the copy would share the old ones.
+  // A copy of the tree (the old model may still be in use by the loop), refitted bottom-up
+  // to the moved vertices. Not FCL's own refit: for OBBs it fits and merges every node with
+  // an eigen-decomposition and is slower than a new build (32 vs 29 ms at 16k triangles).
+  // Each node keeps its axes and gets new extents: a leaf from its triangle, an inner node
+  // from its children's corners — conservative, so every query stays exact.
   s.bvh = std::make_shared<fcl::BVHModel<fcl::OBBd>>(*p.bvh);
-  s.bvh->bv_fitter.reset(new fcl::detail::BVFitter<fcl::OBBd>());
-  s.bvh->bv_splitter.reset(new fcl::detail::BVSplitter<fcl::OBBd>(fcl::detail::SPLIT_METHOD_MEAN));
-  const std::vector<fcl::Vector3d> verts(s.mesh.vertices.begin(), s.mesh.vertices.end());
-  if (s.bvh->beginReplaceModel() != fcl::BVH_OK || s.bvh->replaceSubModel(verts) != fcl::BVH_OK ||
-      s.bvh->endReplaceModel(true, true) != fcl::BVH_OK)
-    throw MeshError("refit: FCL refused to refit the BVH");
+  for (int i = 0; i < s.bvh->num_vertices; ++i) s.bvh->vertices[i] = s.mesh.vertices[i];
+  refit_obb(*s.bvh, s.mesh);
+  s.bvh->computeLocalAABB();
   s.object = std::make_unique<fcl::CollisionObjectd>(s.bvh, fcl::Transform3d::Identity());
 }
 

@@ -326,7 +326,10 @@ TEST(SceneRefit, ARefittedModelAnswersLikeARebuiltOne) {
     int contacts = 0;
     for (int i = 0; i < 400; ++i) {
       const Vector3d p(xy(rng), xy(rng), z(rng));
-      qa.reset(), qb.reset();  // each point on its own: the proxy's history is not the subject
+      // Each point on its own, reached from above (a first pose under the surface is decided
+      // by whichever of two tied nearest features comes first, and BVH orders differ).
+      qa.reset(), qb.reset();
+      qa.query(p + Vector3d(0, 0, 0.03), Vector3d::Zero()), qb.query(p + Vector3d(0, 0, 0.03), Vector3d::Zero());
       const ContactResult a = qa.query(p, Vector3d::Zero()), b = qb.query(p, Vector3d::Zero());
       ASSERT_EQ(a.in_contact, b.in_contact) << to_string(strategy) << " at " << p.transpose();
       if (!a.in_contact) continue;

@@ -8,8 +8,8 @@
 //   → clean (NaN vertices, long edges) → mesh hop (fill + DDS) → geometry (collision's
 //   builder: message → part, merge with the file scene, BVH build, or refit when the
 //   topology is unchanged, and the query buffers)
-// for several bin sizes (bin_px). The camera moves ±1.5 mm along its axis (a breathing
-// surface). Rendering the frame is the sensor's own time: printed, not counted.
+// for several bin sizes (bin_px). The camera moves ±breathe_m (1.5 mm) along its axis (a
+// breathing surface). Rendering the frame is the sensor's own time: printed, not counted.
 //
 // Part 2, swaps vs no swaps: a 1 kHz loop thread (absolute deadlines) queries the scene
 // while the tip slides over the sensed surface; first without swaps, then with a builder
@@ -17,7 +17,8 @@
 // collision component does). Prints the query p50/p99 and the deadline misses of both.
 //
 // usage: palpate_sensing_bench [--quick] [--frames N] [--backend fastdds|cyclonedds]
-//                              [--domain D] [--seconds S] [--bins 1,2,4,8]
+//                              [--domain D] [--seconds S] [--bins 1,2,4,8] [--adaptive] [--breathe_m A]
+// (--adaptive: OrganizedFastMesh's adaptive cut instead of stable_topology's fixed diagonals)
 #include <palpate/depth_camera.hpp>
 #include <palpate/dds/participant.hpp>
 #include <palpate/dds/subscription.hpp>
@@ -37,6 +38,7 @@
 #include <sstream>
 #include <thread>
 
+#include <malloc.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <time.h>
@@ -157,6 +159,8 @@ int main(int argc, char** argv) {
   int frames = 30, domain = 93;
   double seconds = 8;
   std::string backend = "fastdds", bins = "1,2,4,8";
+  bool stable = true;
+  double breathe_m = 0.0015;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--quick") frames = 10, seconds = 3;
@@ -165,9 +169,11 @@ int main(int argc, char** argv) {
     else if (a == "--backend" && i + 1 < argc) backend = argv[++i];
     else if (a == "--domain" && i + 1 < argc) domain = std::atoi(argv[++i]);
     else if (a == "--bins" && i + 1 < argc) bins = argv[++i];
+    else if (a == "--adaptive") stable = false;
+    else if (a == "--breathe_m" && i + 1 < argc) breathe_m = std::atof(argv[++i]);
     else {
       std::fprintf(stderr, "usage: palpate_sensing_bench [--quick] [--frames N] [--backend fastdds|cyclonedds] "
-                           "[--domain D] [--seconds S] [--bins 1,2,4,8]\n");
+                           "[--domain D] [--seconds S] [--bins 1,2,4,8] [--adaptive] [--breathe_m A]\n");
       return 2;
     }
   }
@@ -175,6 +181,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "palpate_sensing_bench: unknown backend '%s' (fastdds or cyclonedds)\n", backend.c_str());
     return 2;
   }
+  // As the collision component does: keep big freed blocks in the heap (see there).
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   const std::string root = PALPATE_SOURCE_DIR;
   const auto file_parts = collision::load_scene_file(root + "/config/scenes/default.yaml", root);
   sensors::CameraModel cam;  // 640 × 480, f 525 px: the camera component's default
@@ -215,6 +224,7 @@ int main(int argc, char** argv) {
     mo.bin_px = bin;
     mo.smooth_px = bin >= 4 ? 1 : 2;  // binning already averages n² pixels
     mo.max_edge_m = 0.01;
+    mo.stable_topology = stable;
     const int n_frames = bin == 1 ? std::min(frames, 4) : frames;  // full resolution: seconds per frame
     Stage st[] = {{"render", {}}, {"cloud", {}}, {"extract", {}}, {"filter", {}}, {"mesh", {}},
                   {"clean", {}},  {"hop", {}},   {"geometry", {}}, {"total", {}}};
@@ -225,7 +235,7 @@ int main(int argc, char** argv) {
     std::vector<collision::TriangleMesh> kept;
     for (int k = 0; k < n_frames; ++k) {
       Eigen::Isometry3d X = X_SC;
-      X.translation() += X_SC.linear().col(2) * 0.0015 * std::sin(2 * M_PI * k / 40.0);
+      X.translation() += X_SC.linear().col(2) * breathe_m * std::sin(2 * M_PI * k / 40.0);
       double t = now_s();
       camera.render(X, xyz);
       st[0].s.push_back(now_s() - t);
@@ -290,7 +300,8 @@ int main(int argc, char** argv) {
   // ---- part 2: the loop with and without swaps ------------------------------------------
   std::printf("\n## The 1 kHz contact query with and without live-mesh swaps (bin_px %d, %zu triangles)\n\n", swap_bin,
               swap_meshes[0].triangles.size());
-  std::printf("| swaps | queries | query p50 | query p99 | query max | deadline misses | swaps done |\n|---|---|---|---|---|---|---|\n");
+  std::printf("| swaps | queries | query p50 | query p99 | query max | CPU p99 | deadline misses | swaps done |\n"
+              "|---|---|---|---|---|---|---|---|\n");
   for (int mode = 0; mode < 3; ++mode) {  // 0: no builder, 1: builds without swapping, 2: builds and swaps
     const bool with_swaps = mode > 0;
     std::atomic<Built*> ready{nullptr}, retired{nullptr};
@@ -317,7 +328,8 @@ int main(int argc, char** argv) {
         std::this_thread::sleep_until(next_frame);
       }
     });
-    std::vector<double> q;
+    std::vector<double> q, cpu;
+    cpu.reserve(static_cast<size_t>(seconds * 1000) + 10);
     q.reserve(static_cast<size_t>(seconds * 1000) + 10);
     int misses = 0;
     timespec next;
@@ -328,6 +340,8 @@ int main(int argc, char** argv) {
       if (next.tv_nsec >= 1000000000) next.tv_nsec -= 1000000000, ++next.tv_sec;
       clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
       const double t = now_s();
+      timespec c0, c1;
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
       if (retired.load() == nullptr) {  // take a new scene, hand the old one back
         if (Built* b = ready.exchange(nullptr)) {
           b->query->continue_from(*current->query);
@@ -340,7 +354,9 @@ int main(int argc, char** argv) {
       const Eigen::Vector3d p(0.02 * std::sin(phase), 0.01 * std::cos(phase), -0.132 + 0.015 - 0.002);
       current->query->query(p, Eigen::Vector3d::Zero());
       const double done = now_s();
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
       q.push_back(done - t);
+      cpu.push_back((c1.tv_sec - c0.tv_sec) + (c1.tv_nsec - c0.tv_nsec) * 1e-9);
       timespec end;
       clock_gettime(CLOCK_MONOTONIC, &end);
       const double late = (end.tv_sec - next.tv_sec) + (end.tv_nsec - next.tv_nsec) * 1e-9;
@@ -351,10 +367,13 @@ int main(int argc, char** argv) {
     delete current;
     delete ready.exchange(nullptr);
     delete retired.exchange(nullptr);
-    std::printf("| %s | %zu | %.1f µs | %.1f µs | %.1f µs | %d | %d |\n", mode == 0 ? "none" : mode == 1 ? "built, not swapped" : "30 Hz", q.size(),
-                percentile(q, 0.5) * 1e6, percentile(q, 0.99) * 1e6, percentile(q, 1.0) * 1e6, misses, swaps.load());
+    std::printf("| %s | %zu | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %d | %d |\n", mode == 0 ? "none" : mode == 1 ? "built, not swapped" : "30 Hz", q.size(),
+                percentile(q, 0.5) * 1e6, percentile(q, 0.99) * 1e6, percentile(q, 1.0) * 1e6,
+                percentile(cpu, 0.99) * 1e6, misses, swaps.load());
     std::fflush(stdout);
   }
-  std::printf("\nA deadline miss: the query finished more than one period after its release.\n");
+  std::printf("\nQuery times by the wall clock (p50, p99, max) and by the loop thread's CPU clock (p99: what the\n"
+              "query costs, without the time the thread was preempted). A deadline miss: the query finished more\n"
+              "than one period after its release.\n");
   return 0;
 }

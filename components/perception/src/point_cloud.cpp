@@ -242,7 +242,11 @@ collision::TriangleMesh mesh_cloud(const pcl::PointCloud<pcl::PointXYZ>& in, con
   std::vector<pcl::Vertices> polys;
   if (organized) {
     pcl::OrganizedFastMesh<pcl::PointXYZ> ofm;
-    ofm.setTriangulationType(pcl::OrganizedFastMesh<pcl::PointXYZ>::TRIANGLE_ADAPTIVE_CUT);
+    // Adaptive cut picks each quad's diagonal by its depths, so noise changes the topology
+    // from frame to frame; a fixed diagonal keeps it while the valid pixels stay the same,
+    // and the collision component refits its BVH instead of building a new one.
+    ofm.setTriangulationType(o.stable_topology ? pcl::OrganizedFastMesh<pcl::PointXYZ>::TRIANGLE_RIGHT_CUT
+                                               : pcl::OrganizedFastMesh<pcl::PointXYZ>::TRIANGLE_ADAPTIVE_CUT);
     ofm.setTrianglePixelSize(std::max(1, o.organized_step));
     ofm.setInputCloud(cloud);
     ofm.reconstruct(polys);

@@ -62,6 +62,7 @@ struct MeshingOptions {
   double outlier_std = 1.0;
   int bin_px = 1;              ///< organized: average n × n pixel blocks into one point first (1 = off)
   int organized_step = 1;      ///< organized: mesh every n-th pixel (OrganizedFastMesh pixel step)
+  bool stable_topology = false;  ///< organized: fixed quad diagonals (else adaptive cut), see mesh_cloud
   int smooth_px = 2;           ///< organized: mean depth over (2n+1)² valid neighbours (0 = off)
   double smooth_max_jump_m = 0.005;  ///< ...that are within this depth of the pixel (keeps edges)
   double max_edge_m = 0.01;    ///< organized: drop triangles with a longer edge (depth jumps)

@@ -19,9 +19,12 @@ set_tests_properties(graph.launch_and_cli PROPERTIES TIMEOUT 180)
 
 add_executable(raw_cyclone_echo interop/raw_cyclone_echo.c)
 target_link_libraries(raw_cyclone_echo PRIVATE palpate_msgs_c)
+add_executable(raw_cyclone_cloud interop/raw_cyclone_cloud.c)
+target_link_libraries(raw_cyclone_cloud PRIVATE palpate_msgs_c m)
 add_test(NAME interop.third_party_raw_cyclone
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/interop/test_third_party.py
-                 $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate> $<TARGET_FILE:raw_cyclone_echo>)
+                 $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate> $<TARGET_FILE:raw_cyclone_echo>
+                 $<TARGET_FILE:raw_cyclone_cloud>)
 set_tests_properties(interop.third_party_raw_cyclone PROPERTIES TIMEOUT 180)
 
 add_test(NAME graph.shared_memory_cleanup

@@ -1,8 +1,9 @@
 #!/usr/bin/python3
-"""A raw-Cyclone peer built from the IDL alone (idlc C types, no palpate code) talks to
-palpate components on both vendors: palpate → raw peer → palpate, fields intact.
+"""Raw-Cyclone peers built from the IDL alone (idlc C types, no palpate code) talk to
+palpate components on both vendors: palpate → raw peer → palpate, fields intact; and a
+third-party depth-sensor driver feeds palpate's perception, which meshes its cloud.
 
-usage: test_third_party.py CONTAINER CLI RAW_PEER
+usage: test_third_party.py CONTAINER CLI RAW_PEER RAW_CLOUD_DRIVER
 """
 import os
 import re
@@ -11,7 +12,7 @@ import sys
 import tempfile
 import unittest
 
-CONTAINER = CLI = PEER = None
+CONTAINER = CLI = PEER = CLOUD = None
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 LOOPBACK = ("<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface address=\"127.0.0.1\"/>"
             "</Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery>"
@@ -53,6 +54,43 @@ class ThirdParty(unittest.TestCase):
             for v in values:  # amplitude 0.5 rad, +1000 added by the raw peer
                 self.assertTrue(999.4 <= v <= 1000.6, line)
 
+    def run_perception(self, backend, domain):
+        prefix = f"/tpc{os.getpid()}_{domain}"
+        graph = tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False)
+        graph.write(f"processes:\n  - name: perception\n    components:\n"
+                    f"      - {{type: palpate::Perception, name: perception,"
+                    f" remap: {{cloud: {prefix}/points, scene_mesh: {prefix}/scene_mesh}}}}\n")
+        graph.close()
+        self.addCleanup(os.unlink, graph.name)
+        env = dict(os.environ, PALPATE_DOMAIN_ID=str(domain), CYCLONEDDS_URI=LOOPBACK)
+        proc = subprocess.Popen([CONTAINER, "--graph", graph.name, "--process", "perception", "--backend", backend,
+                                 "--domain", str(domain)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                text=True, env=env)
+        try:
+            driver = subprocess.run([CLOUD, str(domain), prefix, "6"], capture_output=True, text=True, timeout=60,
+                                    env=env)
+        finally:
+            proc.terminate()
+            log, _ = proc.communicate(timeout=30)
+        self.assertEqual(driver.returncode, 0, driver.stdout + driver.stderr + log)
+        m = re.search(r"mesh: (\d+) triangles, (\d+) vertices, max plane error ([\d.]+) mm, frame (\S+), "
+                      r"stamp_ok (\d)", driver.stdout)
+        self.assertTrue(m, driver.stdout)
+        triangles, vertices, error_mm, frame, stamp_ok = int(m[1]), int(m[2]), float(m[3]), m[4], m[5]
+        # 64 × 48 points, 2 triangles per quad, less the quads at the NaN pixels.
+        self.assertGreater(triangles, 5000, driver.stdout)
+        self.assertLessEqual(triangles, 2 * 63 * 47)
+        self.assertLessEqual(vertices, 64 * 48)
+        self.assertLess(error_mm, 0.05, "the mesh is not on the driver's plane")
+        self.assertEqual(frame, "PSM1_base")  # the scene frame; vertices stay in the sensor frame
+        self.assertEqual(stamp_ok, "1", "the mesh's stamp is not one of the driver's clouds")
+
+    def test_third_party_cloud_driver_feeds_perception_on_fastdds(self):
+        self.run_perception("fastdds", 71)
+
+    def test_third_party_cloud_driver_feeds_perception_on_cyclone(self):
+        self.run_perception("cyclonedds", 72)
+
     def test_fastdds_palpate_with_raw_cyclone(self):
         self.run_graph("fastdds", 46)
 
@@ -61,5 +99,5 @@ class ThirdParty(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    CONTAINER, CLI, PEER = sys.argv.pop(1), sys.argv.pop(1), sys.argv.pop(1)
+    CONTAINER, CLI, PEER, CLOUD = sys.argv.pop(1), sys.argv.pop(1), sys.argv.pop(1), sys.argv.pop(1)
     unittest.main(verbosity=2)

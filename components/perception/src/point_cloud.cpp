@@ -190,24 +190,38 @@ collision::TriangleMesh mesh_cloud(const pcl::PointCloud<pcl::PointXYZ>& in, con
   }
   if (organized && o.smooth_px > 0) {
     // Depth noise would tilt every small triangle (σ 0.5 mm over 1–2 mm pixels is ±15°),
-    // which the hand feels as a rough surface: average the depth over valid neighbours on the
-    // same surface (within smooth_max_jump_m), moving each point along its ray.
+    // which the hand feels as a rough surface. Each point moves along its ray to a local
+    // fit over the valid neighbours on the same surface (within smooth_max_jump_m): a plane
+    // in inverse depth over the pixel offsets, which is exact for any plane seen by a
+    // pinhole camera — a plain mean is biased by the slope wherever the neighbourhood is
+    // one-sided (image borders, holes): 0.2 mm on a plane tilted 6° (test_third_party).
     const int w = static_cast<int>(cloud->width), h = static_cast<int>(cloud->height), k = o.smooth_px;
     pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>(*cloud));
     for (int r = 0; r < h; ++r)
       for (int c = 0; c < w; ++c) {
         const pcl::PointXYZ& p = cloud->points[r * w + c];
-        if (!std::isfinite(p.z) || p.z == 0) continue;
-        double sum = 0;
+        if (!std::isfinite(p.z) || p.z <= 0) continue;
+        Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+        Eigen::Vector3d b = Eigen::Vector3d::Zero();
+        double sum_w = 0;
         int n = 0;
         for (int dr = -k; dr <= k; ++dr)
           for (int dc = -k; dc <= k; ++dc) {
             const int rr = r + dr, cc = c + dc;
             if (rr < 0 || rr >= h || cc < 0 || cc >= w) continue;
             const float z = cloud->points[rr * w + cc].z;
-            if (std::isfinite(z) && std::abs(z - p.z) < o.smooth_max_jump_m) sum += z, ++n;
+            if (!(std::isfinite(z) && z > 0 && std::abs(z - p.z) < o.smooth_max_jump_m)) continue;
+            const Eigen::Vector3d g(1, dr, dc);
+            A += g * g.transpose();
+            b += g / z;
+            sum_w += 1 / z;
+            ++n;
           }
-        const float scale = static_cast<float>(sum / n / p.z);
+        // The fit needs the neighbours to span two directions; else their mean.
+        double inv_z = sum_w / n;
+        if (n >= 4 && std::abs(A.determinant()) > 1e-6) inv_z = A.ldlt().solve(b)(0);
+        if (!(inv_z > 0)) continue;
+        const float scale = static_cast<float>(1 / inv_z / p.z);
         pcl::PointXYZ& q = out->points[r * w + c];
         q.x = p.x * scale, q.y = p.y * scale, q.z = p.z * scale;
       }

@@ -72,6 +72,10 @@ add_test(NAME slave.closed_loop
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/slave/test_closed_loop.py
                  $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate_monitor>)
 set_tests_properties(slave.closed_loop PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+add_test(NAME slave.sensor_swap
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/slave/test_sensor_swap.py
+                 $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate_monitor>)
+set_tests_properties(slave.sensor_swap PROPERTIES TIMEOUT 200 RUN_SERIAL TRUE)
 
 palpate_add_component_test(slave.collision_component test_collision_component slave/test_collision_component.cpp)
 

@@ -2,13 +2,15 @@
 """Writes a closed-loop graph file (bringup/closed_loop.yaml is its default output).
 
 usage: closed_loop_graph.py [--scene FILE] [--strategy NAME] [--backend fastdds|cyclonedds|mixed]
-                            [--composed] [--sensed] [--domain N] [--radius M] [--out FILE]
+                            [--composed] [--sensed [--sensor camera|none]] [--domain N] [--radius M]
+                            [--out FILE]
 
 --backend mixed (default) puts mtm_sim, psm_sim and collision on Fast DDS and mtm_control and
 teleop on Cyclone DDS; --composed runs every component in one process (one participant). --sensed: the collision mesh comes from a simulated depth
 camera watching the scene (DepthCameraSim → /camera/depth/points → Perception →
 /palpate/scene_mesh) instead of the scene file; camera and perception run in their own
-processes, so either can be stopped and replaced mid-run.
+processes, so either can be stopped and replaced mid-run. --sensor none leaves the sensor
+out: launch one beside the graph (bringup/sensors/*.yaml) and swap it mid-run.
 """
 import argparse
 import sys
@@ -71,7 +73,7 @@ COMPONENTS = {
           radius: {radius}
 """),
 }
-SENSING = """\
+CAMERA = """\
   - name: camera
     backend: {camera_backend}
     components:
@@ -86,6 +88,8 @@ SENSING = """\
           fy: 131.25
           xyz: [0, 0, -0.02]
           rpy: [3.141592653589793, 0, 0]
+"""
+PERCEPTION = """\
   - name: perception
     backend: {perception_backend}
     components:
@@ -101,14 +105,17 @@ MIXED = {"mtm": "fastdds", "control": "cyclonedds", "teleop": "cyclonedds", "psm
          "collision": "fastdds"}
 
 
-def graph(scene, strategy, backend, composed, domain, radius, sensed=False):
+def graph(scene, strategy, backend, composed, domain, radius, sensed=False, sensor="camera"):
     vendors = {"mixed": ", mixing both vendors", "fastdds": " on Fast DDS",
                "cyclonedds": " on Cyclone DDS"}[backend]
     out = HEADER.format(layout="all components in one process" if composed else "one component per process",
                         vendors=vendors, domain=domain)
     fill = dict(scene="''" if sensed else scene, strategy=strategy, radius=radius)
-    sensing = SENSING.format(scene=scene, camera_backend="cyclonedds" if backend == "mixed" else backend,
-                             perception_backend="fastdds" if backend == "mixed" else backend) if sensed else ""
+    sensing = ""
+    if sensed:
+        if sensor == "camera":
+            sensing += CAMERA.format(scene=scene, camera_backend="cyclonedds" if backend == "mixed" else backend)
+        sensing += PERCEPTION.format(perception_backend="fastdds" if backend == "mixed" else backend)
     if composed:
         b = "fastdds" if backend == "mixed" else backend
         out += f"  - name: loop\n    backend: {b}\n"
@@ -133,11 +140,12 @@ def main():
     ap.add_argument("--backend", default="mixed", choices=["mixed", "fastdds", "cyclonedds"])
     ap.add_argument("--composed", action="store_true")
     ap.add_argument("--sensed", action="store_true")
+    ap.add_argument("--sensor", default="camera", choices=["camera", "none"])
     ap.add_argument("--domain", type=int, default=23)
     ap.add_argument("--radius", type=float, default=0.015)
     ap.add_argument("--out", default="-")
     a = ap.parse_args()
-    text = graph(a.scene, a.strategy, a.backend, a.composed, a.domain, a.radius, a.sensed)
+    text = graph(a.scene, a.strategy, a.backend, a.composed, a.domain, a.radius, a.sensed, a.sensor)
     if a.out == "-":
         sys.stdout.write(text)
     else:

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Every graph file in bringup/ validates, and every process in it configures and activates
+"""Every graph file in bringup/ and bringup/sensors/ validates, and every process in it configures and activates
 its components (run for a second on this test's own domain, then stopped cleanly); the
 generated closed-loop graphs match their generator.
 
@@ -20,7 +20,8 @@ DOMAIN = 68
 
 class BringupGraphs(unittest.TestCase):
     def test_every_graph_validates_and_every_process_starts(self):
-        graphs = sorted(glob.glob(os.path.join(ROOT, "bringup", "*.yaml")))
+        graphs = sorted(glob.glob(os.path.join(ROOT, "bringup", "*.yaml")) +
+                        glob.glob(os.path.join(ROOT, "bringup", "sensors", "*.yaml")))
         self.assertGreaterEqual(len(graphs), 4)
         for g in graphs:
             check = subprocess.run([os.path.join(ROOT, "bringup", "launch"), "--check", g], capture_output=True, text=True)

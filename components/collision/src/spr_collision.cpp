@@ -613,16 +613,20 @@ const ContactResult& SprQuery::query(const Eigen::Vector3d& p, const Eigen::Vect
     if (!q.have_proxy || q.recheck) {
       // First pose: start the proxy at the tip, pushed out if the tip already overlaps. After
       // a scene swap: keep the proxy, pushed out if it overlaps the new surface.
+      // A proxy that rested on the old surface rests on the new one (also when that one
+      // lies a little lower: then it moves down onto it, instead of the next query settling
+      // it over several rounds).
       const bool first = !q.have_proxy;
       const Eigen::Vector3d x0 = first ? p : q.proxy;
+      const double settle = !first && q.proxy_touching ? 1e-3 : 0;
       q.have_proxy = true;
       q.recheck = false;
       q.proxy = x0;
-      if (q.gather_sphere(x0, rad, r.truncated) > 0) {
+      if (q.gather_sphere(x0, rad + settle, r.truncated) > 0) {
         const Nearest n = q.nearest(x0);
         const Eigen::Vector3d dvec = x0 - n.point;
         const bool inside = dvec.dot(q.pseudonormal(n)) < 0;
-        if (first || inside || n.distance < rad - 1e-7) {
+        if (first || inside || n.distance < rad + settle) {
           const Eigen::Vector3d u = n.distance > 1e-12 ? Eigen::Vector3d((inside ? -1.0 : 1.0) * dvec / n.distance)
                                                        : Eigen::Vector3d(q.pseudonormal(n).normalized());
           q.proxy = n.point + (rad + 1e-7) * u;

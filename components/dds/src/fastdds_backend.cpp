@@ -188,6 +188,12 @@ class FastReader : public ReaderImpl, public fdds::DataReaderListener {
   std::function<void()> release;
 };
 
+// Socket receive buffers: Fast DDS leaves them at the OS default (208 kB here), less than one
+// 160 × 120 point cloud (230 kB) arriving as ~170 fragments from a Cyclone writer, so a busy
+// receive thread lost most clouds' fragments — perception meshed 4 of the camera's 10 frames
+// a second. The kernel caps the request at net.core.rmem_max (4 MB here).
+constexpr uint32_t kSocketBufferBytes = 4u << 20;
+
 class FastParticipant : public Participant, public fdds::DomainParticipantListener {
  public:
   explicit FastParticipant(const ParticipantOptions& o) : Participant(o) {
@@ -197,6 +203,7 @@ class FastParticipant : public Participant, public fdds::DomainParticipantListen
       pqos.transport().use_builtin_transports = false;
       auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
       udp->interfaceWhiteList.push_back("127.0.0.1");
+      udp->receiveBufferSize = kSocketBufferBytes;
       udp->maxInitialPeersRange = static_cast<uint32_t>(o.max_participants_per_domain);
       pqos.transport().user_transports.push_back(udp);
       frtps::rtps::Locator_t peer;
@@ -206,8 +213,9 @@ class FastParticipant : public Participant, public fdds::DomainParticipantListen
     if (o.transport == Transport::network) {
       // UDP on every interface; shared memory only if asked for (no /dev/shm segments else).
       pqos.transport().use_builtin_transports = false;
-      pqos.transport().user_transports.push_back(
-          std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
+      auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+      udp->receiveBufferSize = kSocketBufferBytes;
+      pqos.transport().user_transports.push_back(udp);
     }
     if (o.shared_memory)
       pqos.transport().user_transports.push_back(

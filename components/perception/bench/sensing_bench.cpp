@@ -328,7 +328,7 @@ int main(int argc, char** argv) {
         std::this_thread::sleep_until(next_frame);
       }
     });
-    std::vector<double> q, cpu;
+    std::vector<double> q, cpu, after_swap;  // after_swap: CPU time of the first query on a new scene
     cpu.reserve(static_cast<size_t>(seconds * 1000) + 10);
     q.reserve(static_cast<size_t>(seconds * 1000) + 10);
     int misses = 0;
@@ -342,8 +342,10 @@ int main(int argc, char** argv) {
       const double t = now_s();
       timespec c0, c1;
       clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
+      bool swapped = false;
       if (retired.load() == nullptr) {  // take a new scene, hand the old one back
         if (Built* b = ready.exchange(nullptr)) {
+          swapped = true;
           b->query->continue_from(*current->query);
           retired.store(current);
           current = b;
@@ -357,6 +359,7 @@ int main(int argc, char** argv) {
       clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
       q.push_back(done - t);
       cpu.push_back((c1.tv_sec - c0.tv_sec) + (c1.tv_nsec - c0.tv_nsec) * 1e-9);
+      if (swapped) after_swap.push_back(cpu.back());
       timespec end;
       clock_gettime(CLOCK_MONOTONIC, &end);
       const double late = (end.tv_sec - next.tv_sec) + (end.tv_nsec - next.tv_nsec) * 1e-9;
@@ -370,6 +373,9 @@ int main(int argc, char** argv) {
     std::printf("| %s | %zu | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %d | %d |\n", mode == 0 ? "none" : mode == 1 ? "built, not swapped" : "30 Hz", q.size(),
                 percentile(q, 0.5) * 1e6, percentile(q, 0.99) * 1e6, percentile(q, 1.0) * 1e6,
                 percentile(cpu, 0.99) * 1e6, misses, swaps.load());
+    if (!after_swap.empty())
+      std::printf("|   first query on each new scene | %zu | | | | CPU median %.1f µs, max %.1f µs | | |\n",
+                  after_swap.size(), percentile(after_swap, 0.5) * 1e6, percentile(after_swap, 1.0) * 1e6);
     std::fflush(stdout);
   }
   std::printf("\nQuery times by the wall clock (p50, p99, max) and by the loop thread's CPU clock (p99: what the\n"

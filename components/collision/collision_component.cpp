@@ -19,8 +19,12 @@
 // the loop path — it takes the newest pose, queries the current scene and publishes, without
 // allocating or locking. New meshes arrive on another callback, which only copies
 // them to the builder thread; the builder validates, builds the BVH and the query buffers,
-// and hands the finished scene over through an atomic pointer. The loop picks it up at its
-// next pose (the proxy carries over) and hands the old one back for the builder to free.
+// and hands the finished scene over through an atomic pointer. The loop takes it after
+// publishing a contact, warms it in the slack before the next pose (one query at the current
+// pose: the first query on a new mesh is mostly cache misses and the proxy re-settling on the
+// moved surface, ~0.1–0.2 ms, which would otherwise land on a contact's latency), swaps it
+// in at that next pose (the proxy carries over) and hands the old one back for the builder
+// to free.
 // A mesh that only moved (same triangles, e.g. a sensed surface breathing) is refitted —
 // the previous model's adjacency and a copy of its BVH with new extents — not rebuilt.
 // Meshes arriving faster than the builder keeps up replace their pending predecessor of the
@@ -60,6 +64,7 @@ class CollisionComponent : public Component {
     sem_destroy(&wake_query_);
     stop_builder();
     delete current_;
+    delete staged_;
     delete ready_.exchange(nullptr);
     delete retired_.exchange(nullptr);
   }
@@ -243,14 +248,25 @@ class CollisionComponent : public Component {
     contact_pub_->publish(msg_);
     latency_.add((dds::now_ns() - to_ns(m.header().stamp())) * 1e-9);
     queries_.fetch_add(1, std::memory_order_relaxed);
+    stage_new_scene(p_SoT_S, v_T_S);  // after the contact is out: off its latency
+  }
+
+  // A ready scene is taken (owned by the loop from then on) and warmed by one query at the
+  // current pose, its result unused; take_new_scene swaps it in at the next pose.
+  void stage_new_scene(const Eigen::Vector3d& p_SoT_S, const Eigen::Vector3d& v_T_S) {
+    if (staged_ || retired_.load(std::memory_order_acquire) != nullptr) return;  // builder not done freeing
+    staged_ = ready_.exchange(nullptr, std::memory_order_acq_rel);
+    if (!staged_ || !staged_->query) return;
+    if (current_ && current_->query) staged_->query->continue_from(*current_->query);
+    staged_->query->query(p_SoT_S, v_T_S);
   }
 
   void take_new_scene() {
-    if (retired_.load(std::memory_order_acquire) != nullptr) return;  // builder not done freeing
-    Scene* next = ready_.exchange(nullptr, std::memory_order_acq_rel);
+    Scene* next = staged_;
     if (!next) return;
+    staged_ = nullptr;
     if (current_ && current_->query && next->query) next->query->continue_from(*current_->query);
-    retired_.store(current_, std::memory_order_release);
+    retired_.store(current_, std::memory_order_release);  // (stage_new_scene saw it empty)
     current_ = next;
     if (next->stamp_ns) swap_age_.add((dds::now_ns() - next->stamp_ns) * 1e-9);
   }
@@ -389,6 +405,7 @@ class CollisionComponent : public Component {
   size_t publish_contacts_ = 16;
   // Loop-thread state.
   Scene* current_ = nullptr;
+  Scene* staged_ = nullptr;  // taken from ready_, warmed, swapped in at the next pose
   ContactState msg_;
   uint64_t rejected_ = 0, truncated_ = 0;
   std::atomic<uint64_t> queries_{0};

@@ -13,11 +13,14 @@
 //
 // Part 2, swaps vs no swaps: a 1 kHz loop thread (absolute deadlines) queries the scene
 // while the tip slides over the sensed surface; first without swaps, then with a builder
-// thread at nice 10 swapping a new model in at the sensor rate (atomic hand-over, as the
-// collision component does). Prints the query p50/p99 and the deadline misses of both.
+// thread at nice 10 swapping a new model in at the sensor rate (atomic hand-over, the new
+// scene warmed by one query after a contact and swapped in at the next, as the collision
+// component does). Prints the query p50/p99 and the deadline misses of both.
 //
 // usage: palpate_sensing_bench [--quick] [--frames N] [--backend fastdds|cyclonedds]
 //                              [--domain D] [--seconds S] [--bins 1,2,4,8] [--adaptive] [--breathe_m A]
+//                              [--cold]
+// (--cold: swap new scenes in without warming them first, as before)
 // (--adaptive: OrganizedFastMesh's adaptive cut instead of stable_topology's fixed diagonals)
 #include <palpate/depth_camera.hpp>
 #include <palpate/dds/participant.hpp>
@@ -159,7 +162,7 @@ int main(int argc, char** argv) {
   int frames = 30, domain = 93;
   double seconds = 8;
   std::string backend = "fastdds", bins = "1,2,4,8";
-  bool stable = true;
+  bool stable = true, warm = true;  // warm: --cold only drops the warmed row's warming
   double breathe_m = 0.0015;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -170,10 +173,11 @@ int main(int argc, char** argv) {
     else if (a == "--domain" && i + 1 < argc) domain = std::atoi(argv[++i]);
     else if (a == "--bins" && i + 1 < argc) bins = argv[++i];
     else if (a == "--adaptive") stable = false;
+    else if (a == "--cold") warm = false;
     else if (a == "--breathe_m" && i + 1 < argc) breathe_m = std::atof(argv[++i]);
     else {
       std::fprintf(stderr, "usage: palpate_sensing_bench [--quick] [--frames N] [--backend fastdds|cyclonedds] "
-                           "[--domain D] [--seconds S] [--bins 1,2,4,8] [--adaptive] [--breathe_m A]\n");
+                           "[--domain D] [--seconds S] [--bins 1,2,4,8] [--adaptive] [--breathe_m A] [--cold]\n");
       return 2;
     }
   }
@@ -302,11 +306,19 @@ int main(int argc, char** argv) {
               swap_meshes[0].triangles.size());
   std::printf("| swaps | queries | query p50 | query p99 | query max | CPU p99 | deadline misses | swaps done |\n"
               "|---|---|---|---|---|---|---|---|\n");
-  for (int mode = 0; mode < 3; ++mode) {  // 0: no builder, 1: builds without swapping, 2: builds and swaps
-    const bool with_swaps = mode > 0;
+  // 0, 1: no builder, on two of the sensed frames (two noise realisations: the query's tail
+  // depends on the surface it slides on); 2: builds without swapping; 3: builds and swaps,
+  // warmed as the collision component does; 4: the same, swapped in cold.
+  const char* mode_name[] = {"none (frame 1)", "none (frame 2)", "built, not swapped", "30 Hz, warmed", "30 Hz, cold"};
+  for (int mode = 0; mode < 5; ++mode) {
+    const bool with_swaps = mode >= 2, swapping = mode >= 3;
+    const bool warm_first = warm && mode == 3;
     std::atomic<Built*> ready{nullptr}, retired{nullptr};
+    Built* staged = nullptr;
+    int since = 1 << 30;
+    std::vector<double> by_since[4];  // CPU time of queries 0, 1, 2–9, ≥ 10 after a swap
     Built* current = new Built;
-    current->model = std::make_unique<collision::SceneModel>(swap_meshes[0]);
+    current->model = std::make_unique<collision::SceneModel>(swap_meshes[mode == 1 ? swap_meshes.size() / 2 : 0]);
     current->query = std::make_unique<collision::SprQuery>(*current->model, collision::SprOptions{});
     std::atomic<bool> stop{false};
     std::atomic<int> swaps{0};
@@ -322,13 +334,13 @@ int main(int argc, char** argv) {
           if (first.same_topology(m)) b->model = std::make_unique<collision::SceneModel>(first, m.vertices);
           else b->model = std::make_unique<collision::SceneModel>(m);
           b->query = std::make_unique<collision::SprQuery>(*b->model, collision::SprOptions{});
-          if (mode == 2) delete ready.exchange(b.release());
+          if (swapping) delete ready.exchange(b.release());
           swaps.fetch_add(1);
         }
         std::this_thread::sleep_until(next_frame);
       }
     });
-    std::vector<double> q, cpu, after_swap;  // after_swap: CPU time of the first query on a new scene
+    std::vector<double> q, cpu;
     cpu.reserve(static_cast<size_t>(seconds * 1000) + 10);
     q.reserve(static_cast<size_t>(seconds * 1000) + 10);
     int misses = 0;
@@ -343,13 +355,12 @@ int main(int argc, char** argv) {
       timespec c0, c1;
       clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
       bool swapped = false;
-      if (retired.load() == nullptr) {  // take a new scene, hand the old one back
-        if (Built* b = ready.exchange(nullptr)) {
-          swapped = true;
-          b->query->continue_from(*current->query);
-          retired.store(current);
-          current = b;
-        }
+      if (staged) {  // swap in the scene warmed after the previous query, hand the old one back
+        swapped = true;
+        staged->query->continue_from(*current->query);
+        retired.store(current);
+        current = staged;
+        staged = nullptr;
       }
       // The tip slides across the organ's top, pressing 2 mm into the sensed surface.
       const double phase = 2 * M_PI * i / 2000.0;
@@ -359,7 +370,14 @@ int main(int argc, char** argv) {
       clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
       q.push_back(done - t);
       cpu.push_back((c1.tv_sec - c0.tv_sec) + (c1.tv_nsec - c0.tv_nsec) * 1e-9);
-      if (swapped) after_swap.push_back(cpu.back());
+      since = swapped ? 0 : since + 1;
+      if (swapping) by_since[since == 0 ? 0 : since == 1 ? 1 : since < 10 ? 2 : 3].push_back(cpu.back());
+      // As the collision component does, after the contact is out: take a ready scene and
+      // warm it with one query at this pose (warm = false: swap in cold at the next pose).
+      if (retired.load() == nullptr && (staged = ready.exchange(nullptr)) && warm_first) {
+        staged->query->continue_from(*current->query);
+        staged->query->query(p, Eigen::Vector3d::Zero());
+      }
       timespec end;
       clock_gettime(CLOCK_MONOTONIC, &end);
       const double late = (end.tv_sec - next.tv_sec) + (end.tv_nsec - next.tv_nsec) * 1e-9;
@@ -368,14 +386,18 @@ int main(int argc, char** argv) {
     stop.store(true);
     builder.join();
     delete current;
+    delete staged;
     delete ready.exchange(nullptr);
     delete retired.exchange(nullptr);
-    std::printf("| %s | %zu | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %d | %d |\n", mode == 0 ? "none" : mode == 1 ? "built, not swapped" : "30 Hz", q.size(),
+    std::printf("| %s | %zu | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %d | %d |\n", mode_name[mode], q.size(),
                 percentile(q, 0.5) * 1e6, percentile(q, 0.99) * 1e6, percentile(q, 1.0) * 1e6,
                 percentile(cpu, 0.99) * 1e6, misses, swaps.load());
-    if (!after_swap.empty())
-      std::printf("|   first query on each new scene | %zu | | | | CPU median %.1f µs, max %.1f µs | | |\n",
-                  after_swap.size(), percentile(after_swap, 0.5) * 1e6, percentile(after_swap, 1.0) * 1e6);
+    if (swapping)
+      std::printf("|   by queries since the swap: 0 / 1 / 2–9 / ≥ 10 | | CPU median %.0f / %.0f / %.0f / %.0f µs | | | "
+                  "CPU p99 %.0f / %.0f / %.0f / %.0f µs | | |\n",
+                  percentile(by_since[0], 0.5) * 1e6, percentile(by_since[1], 0.5) * 1e6, percentile(by_since[2], 0.5) * 1e6,
+                  percentile(by_since[3], 0.5) * 1e6, percentile(by_since[0], 0.99) * 1e6, percentile(by_since[1], 0.99) * 1e6,
+                  percentile(by_since[2], 0.99) * 1e6, percentile(by_since[3], 0.99) * 1e6);
     std::fflush(stdout);
   }
   std::printf("\nQuery times by the wall clock (p50, p99, max) and by the loop thread's CPU clock (p99: what the\n"

@@ -764,12 +764,23 @@ const ContactResult& SprQuery::query(const Eigen::Vector3d& p, const Eigen::Vect
         n_geom = (x - n.point) / std::max(n.distance, 1e-12);
       }
     }
-    const Eigen::Vector3d normal = options_.force_shading ? q.shaded(n, n_geom) : n_geom;
-    const double depth = (x - p).dot(normal);
+    Eigen::Vector3d normal = options_.force_shading ? q.shaded(n, n_geom) : n_geom;
+    double depth = (x - p).dot(normal);
     // With friction the proxy lags the tip along the surface: that offset is the friction
     // force's deflection, added to Algorithm 1's normal one below.
     q.tangential = options_.friction > 0 ? Eigen::Vector3d((x - p) - (x - p).dot(n_geom) * n_geom)
                                          : Eigen::Vector3d::Zero();
+    // Held by two or three constraints (a concave corner, e.g. the organ against the rib), the
+    // proxy is pushed off by all of them and x − p is their combination; projected on the
+    // nearest contact's normal it flipped between the two as the nearest one changed (depth
+    // 1.26 ↔ 1.91 mm from one query to the next in a sensed scene). On one smooth constraint
+    // x − p lies along its normal (the proxy is the closest free point), so there shading
+    // applies; off it by more than 10°, the god-object's spring x − p itself is the contact.
+    const Eigen::Vector3d spring = (x - p) - q.tangential;
+    if (spring.norm() > 1e-9 && spring.dot(n_geom) < std::cos(10 * M_PI / 180) * spring.norm()) {
+      normal = spring.normalized();
+      depth = spring.norm();
+    }
     q.proxy_touching = true;
     q.last_normal = n_geom;
     r.proxy = x;

@@ -401,3 +401,39 @@ TEST(SprProxy, AfterASwapToARaisedSurfaceTheProxyIsPushedOutAndStillSlides) {
   EXPECT_NEAR(c.proxy.x(), 0.01, 1e-5);  // slid along with the tip
   EXPECT_NEAR(c.depth, 0.0025, 1e-5);
 }
+
+TEST(SprProxy, InAConcaveCornerTheContactIsContinuous) {
+  // A floor (z = 0) and a wall (y = 4 mm, facing −y) meeting at 90°; the tip slides along the
+  // corner pressing into both. The proxy is held by two constraints: reporting the contact
+  // along the nearest one made depth and normal jump between the two from one sample to the
+  // next (seen as a 0.65 mm / 40° flip in the organ–rib corner of a sensed scene).
+  TriangleMesh floor = plane(0.03, 0.002), wall = plane(0.03, 0.002);
+  for (auto& v : wall.vertices) v = Vector3d(v.x(), 0.004, 0.03 + v.y());  // x along, z up
+  for (auto& f : wall.triangles) std::swap(f(1), f(2));                    // facing −y
+  TriangleMesh corner = floor;
+  const int offset = static_cast<int>(corner.vertices.size());
+  corner.vertices.insert(corner.vertices.end(), wall.vertices.begin(), wall.vertices.end());
+  for (const auto& f : wall.triangles) corner.triangles.emplace_back(f + Eigen::Vector3i::Constant(offset));
+  const SceneModel model(corner);
+  const double r = 0.005;
+  SprQuery q(model, r, Strategy::proxy);
+  q.query(Vector3d(-0.01, -0.002, 0.02), Vector3d::Zero());
+  ContactResult prev;
+  double max_jump = 0, max_turn = 0;
+  for (int i = 0; i <= 400; ++i) {
+    // 1.5 mm into the floor and 1.5 mm into the wall, plus a little wobble between them.
+    const Vector3d tip(-0.01 + 0.00005 * i, 0.004 - r + 0.0015 + 0.0001 * std::sin(i * 0.7), r - 0.0015);
+    const ContactResult c = q.query(tip, Vector3d::Zero());
+    ASSERT_TRUE(c.in_contact) << i;
+    if (i > 20) {
+      max_jump = std::max(max_jump, std::abs(c.depth - prev.depth));
+      max_turn = std::max(max_turn, angle_deg(c.normal, prev.normal));
+    }
+    prev = c;
+  }
+  EXPECT_NEAR(prev.depth, std::sqrt(2.0) * 0.0015, 3e-4);  // the spring to the corner's proxy
+  EXPECT_NEAR(angle_deg(prev.normal, Vector3d(0, -1, 1)), 0, 5);
+  EXPECT_LT(max_jump, 1e-4) << "depth jumped between samples";
+  EXPECT_LT(max_turn, 3) << "normal jumped between samples";
+  std::printf("corner: largest depth change %.4f mm, normal change %.2f° per sample\n", max_jump * 1e3, max_turn);
+}

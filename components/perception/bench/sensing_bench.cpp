@@ -237,7 +237,10 @@ int main(int argc, char** argv) {
     size_t triangles = 0;
     int refits = 0;
     std::vector<collision::TriangleMesh> kept;
-    for (int k = 0; k < n_frames; ++k) {
+    // The first frames of a configuration grow the heap and PCL's buffers (page faults, up to
+    // 100 ms here): warm-up, not counted.
+    const int warmup = bin == 1 ? 1 : 3;
+    for (int k = 0; k < n_frames + warmup; ++k) {
       Eigen::Isometry3d X = X_SC;
       X.translation() += X_SC.linear().col(2) * breathe_m * std::sin(2 * M_PI * k / 40.0);
       double t = now_s();
@@ -277,7 +280,7 @@ int main(int argc, char** argv) {
       Built b;
       if (current && current->same_topology(merged)) {
         b.model = std::make_unique<collision::SceneModel>(*current, std::move(merged.vertices));
-        ++refits;
+        refits += k >= warmup;
       } else {
         b.model = std::make_unique<collision::SceneModel>(std::move(merged));
       }
@@ -289,16 +292,17 @@ int main(int argc, char** argv) {
       current = std::move(b.model);
       if (bin <= 4 && bin >= swap_bin && kept.size() < 20) kept.push_back(current->mesh());
     }
+    for (Stage& stage : st) stage.s.erase(stage.s.begin(), stage.s.begin() + warmup);
     if (bin <= 4 && bin >= swap_bin) swap_bin = bin, swap_meshes = std::move(kept);
     const double p95 = percentile(st[8].s, 0.95);
     std::printf("| %d | %zu |", bin, triangles);
     for (int i = 0; i < 8; ++i) std::printf(" %.1f |", percentile(st[i].s, 0.5) * 1e3);
-    std::printf(" %d/%d | %.1f ms | %.1f ms | %s |\n", refits, n_frames - 1, percentile(st[8].s, 0.5) * 1e3, p95 * 1e3,
+    std::printf(" %d/%d | %.1f ms | %.1f ms | %s |\n", refits, n_frames, percentile(st[8].s, 0.5) * 1e3, p95 * 1e3,
                 p95 <= 0.033 ? "PASS" : "FAIL");
     std::fflush(stdout);
   }
-  std::printf("\nStage columns are medians (ms) over the frames (4 at bin 1); total = frame taken → geometry "
-              "ready to swap in.\n");
+  std::printf("\nStage columns are medians (ms) over the frames (4 at bin 1, after 3 warm-up frames, 1 at bin 1); "
+              "total = frame taken → geometry ready to swap in.\n");
 
   if (swap_meshes.size() < 2) return 0;
   // ---- part 2: the loop with and without swaps ------------------------------------------

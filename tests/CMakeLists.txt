@@ -84,3 +84,4 @@ add_test(NAME graph.bringup_graphs
 set_tests_properties(graph.bringup_graphs PROPERTIES TIMEOUT 180)
 
 palpate_add_component_test(perception.component test_perception_component perception/test_perception_component.cpp)
+target_link_libraries(test_perception_component PRIVATE palpate_perception_core)

@@ -298,11 +298,7 @@ class CollisionComponent : public Component {
     p.id = m.id();
     if (!from_msg(m.pose(), p.X_SK))
       throw collision::MeshError("scene_mesh '" + p.id + "': pose is not finite or not a unit quaternion");
-    for (const auto& v : m.mesh().vertices()) p.mesh.vertices.push_back(get_xyz(v));
-    for (const auto& tri : m.mesh().triangles()) {
-      const auto& i = tri.vertex_indices();
-      p.mesh.triangles.emplace_back(static_cast<int>(i[0]), static_cast<int>(i[1]), static_cast<int>(i[2]));
-    }
+    from_msg(m.mesh(), p.mesh.vertices, p.mesh.triangles);
     return p;
   }
 
@@ -376,16 +372,7 @@ class CollisionComponent : public Component {
       set_time(m.header().stamp(), dds::now_ns());
       m.id(p.id);
       to_msg(p.X_SK, m.pose());
-      for (const auto& v : p.mesh.vertices) {
-        geometry_msgs::msg::dds_::Point_ pt;
-        set_xyz(pt, v);
-        m.mesh().vertices().push_back(pt);
-      }
-      for (const auto& f : p.mesh.triangles) {
-        shape_msgs::msg::dds_::MeshTriangle_ t;
-        t.vertex_indices({static_cast<uint32_t>(f(0)), static_cast<uint32_t>(f(1)), static_cast<uint32_t>(f(2))});
-        m.mesh().triangles().push_back(t);
-      }
+      to_msg(p.mesh.vertices, p.mesh.triangles, m.mesh());
       scene_pub_->publish(m);
     }
   }

@@ -117,15 +117,7 @@ class PerceptionComponent : public Component {
   }
 
   void process(const PointCloud2& c) {
-    perception::CloudView v;
-    v.height = c.height();
-    v.width = c.width();
-    v.point_step = c.point_step();
-    v.row_step = c.row_step();
-    v.is_bigendian = c.is_bigendian();
-    for (const auto& f : c.fields()) v.fields.push_back({f.name(), f.offset(), f.datatype(), f.count()});
-    v.data = c.data().data();
-    v.size = c.data().size();
+    const perception::CloudView v = perception::view_of(c);
     perception::StageTimes t;
     collision::TriangleMesh mesh;
     try {
@@ -147,14 +139,7 @@ class PerceptionComponent : public Component {
     revision_ = std::max<uint32_t>(revision_ + 1, static_cast<uint32_t>(dds::now_ns() / 1000000));
     m.revision(revision_);
     to_msg(X_SC_, m.pose());
-    m.mesh().vertices().resize(mesh.vertices.size());
-    for (size_t i = 0; i < mesh.vertices.size(); ++i) set_xyz(m.mesh().vertices()[i], mesh.vertices[i]);
-    m.mesh().triangles().resize(mesh.triangles.size());
-    for (size_t i = 0; i < mesh.triangles.size(); ++i) {
-      const auto& f = mesh.triangles[i];
-      m.mesh().triangles()[i].vertex_indices(
-          {static_cast<uint32_t>(f(0)), static_cast<uint32_t>(f(1)), static_cast<uint32_t>(f(2))});
-    }
+    to_msg(mesh.vertices, mesh.triangles, m.mesh());
     mesh_pub_->publish(m);
     latency_.add((dds::now_ns() - to_ns(c.header().stamp())) * 1e-9);
     meshes_.fetch_add(1);

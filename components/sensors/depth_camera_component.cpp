@@ -13,6 +13,7 @@
 #include <palpate/component.hpp>
 #include <palpate/depth_camera.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/point_cloud.hpp>
 #include <palpate/scene_io.hpp>
 #include <palpate/stamp.hpp>
 
@@ -56,22 +57,7 @@ class DepthCameraSim : public Component {
     }
     pub_ = make_publisher<PointCloud2>("points", "/camera/depth/points", "sensor_data");
     msg_.header().frame_id(frame);
-    msg_.height(m.height);
-    msg_.width(m.width);
-    msg_.point_step(12);
-    msg_.row_step(12 * m.width);
-    msg_.is_bigendian(false);
-    msg_.is_dense(false);
-    const char* names[] = {"x", "y", "z"};
-    for (uint32_t k = 0; k < 3; ++k) {
-      sensor_msgs::msg::dds_::PointField_ f;
-      f.name(names[k]);
-      f.offset(4 * k);
-      f.datatype(7);  // FLOAT32
-      f.count(1);
-      msg_.fields().push_back(f);
-    }
-    msg_.data().resize(static_cast<size_t>(12) * m.width * m.height);
+    perception::set_float32_layout(msg_, {"x", "y", "z"}, m.width, m.height);
     set_update_rate(rate);
   }
 

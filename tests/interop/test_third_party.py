@@ -21,18 +21,23 @@ LOOPBACK = ("<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterfa
 
 
 class ThirdParty(unittest.TestCase):
-    def run_graph(self, backend, domain):
-        prefix = f"/tp{os.getpid()}_{domain}"
+    def start_component(self, component, backend, domain):
+        """One palpate component (a YAML flow mapping) in its own container process on the
+        test's domain and loopback; returns the process and the environment for its peers."""
         graph = tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False)
-        graph.write(f"processes:\n  - name: src\n    components:\n"
-                    f"      - {{type: palpate::JointStateSource, name: src, parameters: {{rate_hz: 200, joints: 3}},"
-                    f" remap: {{joint_states: {prefix}/in}}}}\n")
+        graph.write(f"processes:\n  - name: p\n    components:\n      - {component}\n")
         graph.close()
         self.addCleanup(os.unlink, graph.name)
         env = dict(os.environ, PALPATE_DOMAIN_ID=str(domain), CYCLONEDDS_URI=LOOPBACK)
-        src = subprocess.Popen([CONTAINER, "--graph", graph.name, "--process", "src", "--backend", backend,
-                                "--domain", str(domain)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                               text=True, env=env)
+        proc = subprocess.Popen([CONTAINER, "--graph", graph.name, "--process", "p", "--backend", backend,
+                                 "--domain", str(domain)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                text=True, env=env)
+        return proc, env
+
+    def run_graph(self, backend, domain):
+        prefix = f"/tp{os.getpid()}_{domain}"
+        src, env = self.start_component(f"{{type: palpate::JointStateSource, name: src, parameters: {{rate_hz: 200, "
+                                        f"joints: 3}}, remap: {{joint_states: {prefix}/in}}}}", backend, domain)
         peer = subprocess.Popen([PEER, str(domain), prefix, "12"], stdout=subprocess.PIPE, text=True, env=env)
         try:
             echo = subprocess.run([CLI, "topic", "echo", prefix + "/out", "-n", "3", "--backend", backend,
@@ -56,16 +61,9 @@ class ThirdParty(unittest.TestCase):
 
     def run_perception(self, backend, domain):
         prefix = f"/tpc{os.getpid()}_{domain}"
-        graph = tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False)
-        graph.write(f"processes:\n  - name: perception\n    components:\n"
-                    f"      - {{type: palpate::Perception, name: perception,"
-                    f" remap: {{cloud: {prefix}/points, scene_mesh: {prefix}/scene_mesh}}}}\n")
-        graph.close()
-        self.addCleanup(os.unlink, graph.name)
-        env = dict(os.environ, PALPATE_DOMAIN_ID=str(domain), CYCLONEDDS_URI=LOOPBACK)
-        proc = subprocess.Popen([CONTAINER, "--graph", graph.name, "--process", "perception", "--backend", backend,
-                                 "--domain", str(domain)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                text=True, env=env)
+        proc, env = self.start_component(f"{{type: palpate::Perception, name: perception, "
+                                         f"remap: {{cloud: {prefix}/points, scene_mesh: {prefix}/scene_mesh}}}}",
+                                         backend, domain)
         try:
             driver = subprocess.run([CLOUD, str(domain), prefix, "6"], capture_output=True, text=True, timeout=60,
                                     env=env)

@@ -4,6 +4,7 @@
 // going with the next good cloud.
 #include <palpate/component.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/point_cloud.hpp>
 #include <palpate/stamp.hpp>
 
 #include "component_test.hpp"
@@ -31,20 +32,7 @@ PointCloud2 plane_cloud(float depth, uint32_t w = 80, uint32_t h = 60) {
   PointCloud2 c;
   c.header().frame_id("camera");
   set_time(c.header().stamp(), dds::now_ns());
-  c.height(h);
-  c.width(w);
-  c.point_step(16);
-  c.row_step(16 * w);
-  const char* names[] = {"x", "y", "z", "intensity"};
-  for (uint32_t k = 0; k < 4; ++k) {
-    sensor_msgs::msg::dds_::PointField_ f;
-    f.name(names[k]);
-    f.offset(4 * k);
-    f.datatype(7);  // FLOAT32
-    f.count(1);
-    c.fields().push_back(f);
-  }
-  c.data().resize(16u * w * h);
+  perception::set_float32_layout(c, {"x", "y", "z", "intensity"}, w, h);
   for (uint32_t r = 0; r < h; ++r)
     for (uint32_t i = 0; i < w; ++i) {
       const float p[4] = {(i - w / 2.0f) * 0.001f, (r - h / 2.0f) * 0.001f, depth, 1.0f};

@@ -369,9 +369,11 @@ SceneModel::SceneModel(const SceneModel& previous, std::vector<Eigen::Vector3d> 
 
 bool SceneModel::same_topology(const TriangleMesh& mesh) const {
   const TriangleMesh& m = impl_->mesh;
+  // (validate() fills an empty part list with zeros: an empty one matches all-zero parts.)
+  const bool parts = mesh.part.empty() ? std::all_of(m.part.begin(), m.part.end(), [](int q) { return q == 0; })
+                                       : mesh.part == m.part;
   return impl_->report.degenerate_removed == 0 && mesh.vertices.size() == m.vertices.size() &&
-         mesh.triangles == m.triangles && (mesh.part == m.part || (mesh.part.empty() && !m.part.empty() &&
-                                           std::all_of(m.part.begin(), m.part.end(), [](int q) { return q == 0; })));
+         mesh.triangles == m.triangles && parts;
 }
 
 SceneModel::~SceneModel() = default;

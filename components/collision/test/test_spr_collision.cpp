@@ -1,10 +1,10 @@
 #include <palpate/spr_collision.hpp>
 
 #include "alloc_counter.hpp"
+#include "mesh_fixtures.hpp"
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -13,20 +13,7 @@ using namespace palpate::collision;
 using Eigen::Vector3d;
 
 namespace {
-/// A square grid in z = 0, edge `step` m, normals +z.
-TriangleMesh plane(double half, double step) {
-  TriangleMesh m;
-  const int n = static_cast<int>(std::round(2 * half / step));
-  for (int j = 0; j <= n; ++j)
-    for (int i = 0; i <= n; ++i) m.vertices.emplace_back(-half + i * step, -half + j * step, 0);
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) {
-      const int a = j * (n + 1) + i, b = a + 1, c = a + n + 1, d = c + 1;
-      m.triangles.emplace_back(a, b, d);
-      m.triangles.emplace_back(a, d, c);
-    }
-  return m;
-}
+using palpate::collision::test::plane;
 /// A UV sphere of radius R centred at the origin, outward-facing triangles.
 TriangleMesh sphere(double R, int slices, int stacks) {
   TriangleMesh m;
@@ -364,20 +351,6 @@ TEST(SceneRefit, ChangedTopologyOrBadVerticesAreRefused) {
   const Eigen::Vector3i f = before.mesh().triangles[0];
   v[f(1)] = v[f(0)];
   EXPECT_THROW(SceneModel(before, v), MeshError);
-}
-
-TEST(SceneRefit, RefitIsCheaperThanARebuild) {  // prints the figures; speed is the bench's job
-  const SceneModel before(wavy(0, 0, 0.0005));  // 80 000 triangles
-  const TriangleMesh moved = wavy(0.5, 0.001, 0.0005);
-  const auto t0 = std::chrono::steady_clock::now();
-  const SceneModel refit(before, moved.vertices);
-  const auto t1 = std::chrono::steady_clock::now();
-  const SceneModel rebuilt(moved);
-  const auto t2 = std::chrono::steady_clock::now();
-  std::printf("%zu triangles: refit %.1f ms, rebuild %.1f ms\n", moved.triangles.size(),
-              std::chrono::duration<double, std::milli>(t1 - t0).count(),
-              std::chrono::duration<double, std::milli>(t2 - t1).count());
-  EXPECT_EQ(refit.mesh().triangles.size(), rebuilt.mesh().triangles.size());
 }
 
 TEST(SprProxy, AfterASwapToARaisedSurfaceTheProxyIsPushedOutAndStillSlides) {

@@ -27,6 +27,7 @@
 #include <palpate/dds/subscription.hpp>
 #include <palpate/msgs.hpp>
 #include <palpate/point_cloud.hpp>
+#include <palpate/pose_msgs.hpp>
 #include <palpate/scene_io.hpp>
 #include <palpate/spr_collision.hpp>
 
@@ -97,53 +98,11 @@ class Hop {
   uint64_t count_ = 0;
 };
 
-PointCloud2 cloud_message(const sensors::CameraModel& m) {
-  PointCloud2 msg;
-  msg.header().frame_id("camera");
-  msg.height(m.height);
-  msg.width(m.width);
-  msg.point_step(12);
-  msg.row_step(12 * m.width);
-  const char* names[] = {"x", "y", "z"};
-  for (uint32_t k = 0; k < 3; ++k) {
-    sensor_msgs::msg::dds_::PointField_ f;
-    f.name(names[k]);
-    f.offset(4 * k);
-    f.datatype(7);
-    f.count(1);
-    msg.fields().push_back(f);
-  }
-  msg.data().resize(static_cast<size_t>(12) * m.width * m.height);
-  return msg;
-}
-
-void fill_mesh(const collision::TriangleMesh& mesh, SceneMesh& m) {
-  m.id("sensed");
-  m.header().frame_id("PSM1_base");
-  m.pose().orientation().w(1);
-  m.mesh().vertices().resize(mesh.vertices.size());
-  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
-    auto& p = m.mesh().vertices()[i];
-    p.x(mesh.vertices[i].x()), p.y(mesh.vertices[i].y()), p.z(mesh.vertices[i].z());
-  }
-  m.mesh().triangles().resize(mesh.triangles.size());
-  for (size_t i = 0; i < mesh.triangles.size(); ++i) {
-    const auto& f = mesh.triangles[i];
-    m.mesh().triangles()[i].vertex_indices(
-        {static_cast<uint32_t>(f(0)), static_cast<uint32_t>(f(1)), static_cast<uint32_t>(f(2))});
-  }
-}
-
 collision::ScenePart to_part(const SceneMesh& m, const Eigen::Isometry3d& X_SC) {
   collision::ScenePart p;
   p.id = m.id();
   p.X_SK = X_SC;
-  p.mesh.vertices.reserve(m.mesh().vertices().size());
-  for (const auto& v : m.mesh().vertices()) p.mesh.vertices.emplace_back(v.x(), v.y(), v.z());
-  for (const auto& t : m.mesh().triangles()) {
-    const auto& i = t.vertex_indices();
-    p.mesh.triangles.emplace_back(static_cast<int>(i[0]), static_cast<int>(i[1]), static_cast<int>(i[2]));
-  }
+  from_msg(m.mesh(), p.mesh.vertices, p.mesh.triangles);
   return p;
 }
 
@@ -215,7 +174,9 @@ int main(int argc, char** argv) {
               backend.c_str());
   std::printf("| bin_px | triangles | render | cloud hop | extract | filter | mesh | clean | mesh hop | geometry | "
               "refits | total p50 | total p95 | ≤ 33 ms |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-  PointCloud2 cloud_msg = cloud_message(cam), cloud_in;
+  PointCloud2 cloud_msg, cloud_in;
+  cloud_msg.header().frame_id("camera");
+  perception::set_float32_layout(cloud_msg, {"x", "y", "z"}, cam.width, cam.height);
   std::vector<float> xyz;
   pcl::PointCloud<pcl::PointXYZ> points;
   std::vector<collision::TriangleMesh> swap_meshes;  // part 2's frames (the largest bin ≤ 4)
@@ -254,11 +215,7 @@ int main(int argc, char** argv) {
       }
       t = now_s();
       st[1].s.push_back(t - t0);
-      perception::CloudView v;
-      v.height = cloud_in.height(), v.width = cloud_in.width(), v.point_step = cloud_in.point_step();
-      v.row_step = cloud_in.row_step();
-      for (const auto& f : cloud_in.fields()) v.fields.push_back({f.name(), f.offset(), f.datatype(), f.count()});
-      v.data = cloud_in.data().data(), v.size = cloud_in.data().size();
+      const perception::CloudView v = perception::view_of(cloud_in);
       perception::extract_xyz(v, perception::check_layout(v), points);
       st[2].s.push_back(now_s() - t);
       perception::StageTimes times;
@@ -266,7 +223,10 @@ int main(int argc, char** argv) {
       st[3].s.push_back(times.filter_s), st[4].s.push_back(times.mesh_s), st[5].s.push_back(times.clean_s);
       t = now_s();
       SceneMesh out, in;
-      fill_mesh(mesh, out);
+      out.id("sensed");
+      out.header().frame_id("PSM1_base");
+      out.pose().orientation().w(1);
+      to_msg(mesh.vertices, mesh.triangles, out.mesh());
       if (!mesh_hop.send(out, in)) {
         std::fprintf(stderr, "lost a mesh\n");
         return 1;
@@ -304,6 +264,22 @@ int main(int argc, char** argv) {
   std::printf("\nStage columns are medians (ms) over the frames (4 at bin 1, after 3 warm-up frames, 1 at bin 1); "
               "total = frame taken → geometry ready to swap in.\n");
 
+  if (swap_meshes.empty()) return 0;
+  {  // Refit vs build of the same sensed scene (the builder's two paths), medians of 10.
+    const collision::SceneModel first(swap_meshes[0]);
+    std::vector<double> build_s, refit_s;
+    for (int k = 0; k < 10; ++k) {
+      double t = now_s();
+      { const collision::SceneModel built(swap_meshes[0]); }
+      build_s.push_back(now_s() - t);
+      t = now_s();
+      { const collision::SceneModel refitted(first, swap_meshes[0].vertices); }
+      refit_s.push_back(now_s() - t);
+    }
+    std::printf("\nThe builder's two paths on the bin_px %d scene (%zu triangles): build %.1f ms, refit %.1f ms "
+                "(medians of 10).\n", swap_bin, swap_meshes[0].triangles.size(), percentile(build_s, 0.5) * 1e3,
+                percentile(refit_s, 0.5) * 1e3);
+  }
   if (swap_meshes.size() < 2) return 0;
   // ---- part 2: the loop with and without swaps ------------------------------------------
   std::printf("\n## The 1 kHz contact query with and without live-mesh swaps (bin_px %d, %zu triangles)\n\n", swap_bin,
@@ -368,8 +344,8 @@ int main(int argc, char** argv) {
       }
       // The tip slides across the organ's top, pressing 2 mm into the sensed surface.
       const double phase = 2 * M_PI * i / 2000.0;
-      const Eigen::Vector3d p(0.02 * std::sin(phase), 0.01 * std::cos(phase), -0.132 + 0.015 - 0.002);
-      current->query->query(p, Eigen::Vector3d::Zero());
+      const Eigen::Vector3d p_SoT_S(0.02 * std::sin(phase), 0.01 * std::cos(phase), -0.132 + 0.015 - 0.002);
+      current->query->query(p_SoT_S, Eigen::Vector3d::Zero());
       const double done = now_s();
       clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
       q.push_back(done - t);
@@ -380,7 +356,7 @@ int main(int argc, char** argv) {
       // warm it with one query at this pose (warm = false: swap in cold at the next pose).
       if (retired.load() == nullptr && (staged = ready.exchange(nullptr)) && warm_first) {
         staged->query->continue_from(*current->query);
-        staged->query->query(p, Eigen::Vector3d::Zero());
+        staged->query->query(p_SoT_S, Eigen::Vector3d::Zero());
       }
       timespec end;
       clock_gettime(CLOCK_MONOTONIC, &end);

@@ -6,6 +6,8 @@
 #include <palpate/point_cloud.hpp>
 #include <palpate/scene_io.hpp>
 
+#include "mesh_fixtures.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -16,20 +18,7 @@ using namespace palpate;
 using Eigen::Vector3d;
 
 namespace {
-collision::TriangleMesh plane(double half, double step, double tilt = 0) {
-  collision::TriangleMesh m;
-  const int n = static_cast<int>(std::round(2 * half / step));
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(tilt, Vector3d::UnitX()).toRotationMatrix();
-  for (int j = 0; j <= n; ++j)
-    for (int i = 0; i <= n; ++i) m.vertices.push_back(R * Vector3d(-half + i * step, -half + j * step, 0));
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) {
-      const int a = j * (n + 1) + i, b = a + 1, c = a + n + 1, d = c + 1;
-      m.triangles.emplace_back(a, b, d);
-      m.triangles.emplace_back(a, d, c);
-    }
-  return m;
-}
+using palpate::collision::test::plane;
 Eigen::Isometry3d looking_down(double height) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation() = Vector3d(0, 0, height);

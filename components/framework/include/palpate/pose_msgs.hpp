@@ -1,5 +1,5 @@
-// geometry_msgs Pose / Point / Vector3 ↔ Eigen, in one place. Allocation-free: safe on the
-// loop path.
+// geometry_msgs Pose / Point / Vector3 and shape_msgs Mesh ↔ Eigen, in one place. The
+// point and pose ones are allocation-free (safe on the loop path); the mesh ones allocate.
 #pragma once
 
 #include <palpate/msgs.hpp>
@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <vector>
 
 namespace palpate {
 
@@ -42,6 +43,34 @@ inline bool from_msg(const geometry_msgs::msg::dds_::Pose_& in, Eigen::Isometry3
   X.linear() = q.normalized().toRotationMatrix();
   X.translation() = p;
   return true;
+}
+
+/// Vertices (m) and triangles (vertex indices) into a shape_msgs Mesh_.
+inline void to_msg(const std::vector<Eigen::Vector3d>& vertices, const std::vector<Eigen::Vector3i>& triangles,
+                   shape_msgs::msg::dds_::Mesh_& out) {
+  out.vertices().resize(vertices.size());
+  for (size_t i = 0; i < vertices.size(); ++i) set_xyz(out.vertices()[i], vertices[i]);
+  out.triangles().resize(triangles.size());
+  for (size_t i = 0; i < triangles.size(); ++i) {
+    const Eigen::Vector3i& f = triangles[i];
+    out.triangles()[i].vertex_indices(
+        {static_cast<uint32_t>(f(0)), static_cast<uint32_t>(f(1)), static_cast<uint32_t>(f(2))});
+  }
+}
+
+/// The other way. Indices are taken as they are: validate the mesh before use (an index
+/// past INT_MAX becomes negative, which validation rejects like any out-of-range one).
+inline void from_msg(const shape_msgs::msg::dds_::Mesh_& in, std::vector<Eigen::Vector3d>& vertices,
+                     std::vector<Eigen::Vector3i>& triangles) {
+  vertices.clear();
+  vertices.reserve(in.vertices().size());
+  for (const auto& v : in.vertices()) vertices.push_back(get_xyz(v));
+  triangles.clear();
+  triangles.reserve(in.triangles().size());
+  for (const auto& t : in.triangles()) {
+    const auto& i = t.vertex_indices();
+    triangles.emplace_back(static_cast<int>(i[0]), static_cast<int>(i[1]), static_cast<int>(i[2]));
+  }
 }
 
 }  // namespace palpate

@@ -12,6 +12,8 @@
 #include <pcl/point_types.h>
 
 #include <cstdint>
+#include <initializer_list>
+#include <type_traits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -45,6 +47,47 @@ struct XyzLayout {
   uint32_t offset[3] = {0, 0, 0};
   bool f64 = false;  ///< all three FLOAT64 (else all FLOAT32)
 };
+
+/// The view of a sensor_msgs/PointCloud2 message (any generated type with ROS 2's field
+/// names; no DDS header needed here). Points into the message's data: keep it alive.
+template <class PointCloud2>
+CloudView view_of(const PointCloud2& c) {
+  CloudView v;
+  v.height = c.height();
+  v.width = c.width();
+  v.point_step = c.point_step();
+  v.row_step = c.row_step();
+  v.is_bigendian = c.is_bigendian();
+  for (const auto& f : c.fields()) v.fields.push_back({f.name(), f.offset(), f.datatype(), f.count()});
+  v.data = c.data().data();
+  v.size = c.data().size();
+  return v;
+}
+
+/// Sets a PointCloud2's layout to consecutive FLOAT32 fields `names` (e.g. x, y, z) for an
+/// organized width × height cloud, little-endian, not dense, its data sized (not filled).
+template <class PointCloud2>
+void set_float32_layout(PointCloud2& m, std::initializer_list<const char*> names, uint32_t width, uint32_t height) {
+  const uint32_t step = 4 * static_cast<uint32_t>(names.size());
+  m.height(height);
+  m.width(width);
+  m.point_step(step);
+  m.row_step(step * width);
+  m.is_bigendian(false);
+  m.is_dense(false);
+  m.fields().clear();
+  uint32_t offset = 0;
+  for (const char* name : names) {
+    typename std::decay_t<decltype(m.fields())>::value_type f;
+    f.name(name);
+    f.offset(offset);
+    f.datatype(FLOAT32);
+    f.count(1);
+    m.fields().push_back(f);
+    offset += 4;
+  }
+  m.data().resize(static_cast<size_t>(step) * width * height);
+}
 
 /// Throws CloudError: no points, missing x/y/z, mixed or non-float x/y/z types, a field
 /// running past point_step, row_step < width·point_step, data size ≠ height·row_step,

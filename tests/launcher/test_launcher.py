@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Tests for bringup/launch.
+"""Tests for the launcher: the package bringup/palpate_launch by import, and its entry
+point bringup/launch as a user runs it.
 
 Run from the repository root:
     /usr/bin/python3 -m unittest tests/launcher/test_launcher.py -v
@@ -12,6 +13,7 @@ in its environment; after each test no process with that marker may be left.
 
 import json
 import os
+import shutil
 import signal
 import stat
 import subprocess
@@ -21,9 +23,15 @@ import textwrap
 import time
 import unittest
 
+import yaml
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 LAUNCH = os.path.join(REPO, "bringup", "launch")
+sys.path.insert(0, os.path.join(REPO, "bringup"))
+
+from palpate_launch import cli, describe, docs, graph as graph_mod, locate, supervisor  # noqa: E402
+from palpate_launch.errors import ConfigError  # noqa: E402
 PYTHON = "/usr/bin/python3"
 MARK_VAR = "LAUNCHER_TEST_MARK"
 
@@ -195,6 +203,10 @@ class LauncherTest(unittest.TestCase):
         for title, text, expected in cases:
             with self.subTest(title):
                 graph = self.write_graph(text)
+                with self.assertRaises(ConfigError) as raised:
+                    graph_mod.load_graph(graph, environ={}, root=REPO, cwd=self.dir)
+                self.assertIn(graph, str(raised.exception))
+                self.assertIn(expected, str(raised.exception))
                 for extra in (["--check"], []):
                     r = self.launch(graph, *extra)
                     self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
@@ -404,15 +416,57 @@ class LauncherTest(unittest.TestCase):
     def test_sigint_stops_everything(self):
         self._stop_by_signal(signal.SIGINT)
 
-    def test_child_ignoring_sigint_is_killed(self):
+    def test_child_ignoring_sigint_is_stopped_by_sigterm(self):
+        # The default timeouts: SIGTERM 5 s after SIGINT.
         pidfile, proc = self.sleeper("stubborn", extra="trap '' INT;")
         graph = self.write_graph("processes:\n" + proc)
         r = self.launch(graph, "--duration", "0.3")
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
-        self.assertGreaterEqual(r.elapsed, 0.3 + 4.5)   # waited for the grace period
-        self.assertLess(r.elapsed, 0.3 + 6.5)
-        self.assertIn("[launch] stubborn killed by signal 9 (SIGKILL)", r.stdout)
+        self.assertGreaterEqual(r.elapsed, 0.3 + supervisor.DEFAULT_SIGTERM_TIMEOUT_S - 0.5)
+        self.assertLess(r.elapsed, 0.3 + supervisor.DEFAULT_SIGTERM_TIMEOUT_S + 1.5)
+        self.assertIn("[launch] stubborn did not stop within 5 s of SIGINT, sending SIGTERM", r.stdout)
+        self.assertIn("[launch] stubborn killed by signal 15 (SIGTERM)", r.stdout)
+        self.assertNotIn("SIGKILL", r.stdout)
         self.assertNoProcesses(self.read_pids([pidfile]), r)
+
+    def test_child_ignoring_sigint_and_sigterm_is_killed(self):
+        pidfile, proc = self.sleeper("stubborn", extra="trap '' INT TERM;")
+        polite, proc_polite = self.sleeper("polite")
+        graph = self.write_graph("processes:\n" + proc + proc_polite)
+        r = self.launch(graph, "--duration", "0.3", "--sigterm-timeout", "0.6", "--sigkill-timeout", "0.4")
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertGreaterEqual(r.elapsed, 0.3 + 0.6 + 0.4)
+        self.assertLess(r.elapsed, 0.3 + 0.6 + 0.4 + 1.5)
+        lines = r.stdout.splitlines()
+        for expected in ("[launch] polite killed by signal 2 (SIGINT)",
+                         "[launch] stubborn did not stop within 0.6 s of SIGINT, sending SIGTERM",
+                         "[launch] stubborn did not stop within 0.4 s of SIGTERM, sending SIGKILL",
+                         "[launch] stubborn killed by signal 9 (SIGKILL)"):
+            self.assertIn(expected, lines)
+        self.assertNoProcesses(self.read_pids([pidfile, polite]), r)
+
+    def test_second_signal_sends_sigkill_at_once(self):
+        pidfile, proc = self.sleeper("stubborn", extra="trap '' INT TERM;")
+        graph = self.write_graph("processes:\n" + proc)
+        p = subprocess.Popen([LAUNCH, graph], stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, env=self.env(), text=True)
+        try:
+            self.wait_for_files([pidfile])
+            start = time.monotonic()
+            p.send_signal(signal.SIGINT)
+            time.sleep(0.5)
+            p.send_signal(signal.SIGINT)
+            out, err = p.communicate(timeout=10)
+            elapsed = time.monotonic() - start
+        finally:
+            if p.poll() is None:
+                p.kill()
+                p.communicate()
+        self.assertEqual(p.returncode, 0, out + err)
+        self.assertLess(elapsed, 3)
+        self.assertIn("[launch] a second signal while stopping: sending SIGKILL to stubborn", out)
+        self.assertIn("[launch] stubborn killed by signal 9 (SIGKILL)", out)
+        self.assertNoProcesses(self.read_pids([pidfile]))
 
     def test_shm_clean_failure_ignored(self):
         graph = self.write_graph('processes:\n  - name: a\n    command: ["/bin/true"]\n')
@@ -453,8 +507,8 @@ class LauncherTest(unittest.TestCase):
         out = self.path("container-argv.json")
         fake = self.write_exe(self.path("fake_container"), textwrap.dedent("""\
             #!%s
-            import json, os, sys
-            json.dump({"argv": sys.argv[1:],
+            import json, os, sys, yaml
+            json.dump({"argv": sys.argv[1:], "spec": yaml.safe_load(open(sys.argv[2])),
                        "env": {k: v for k, v in os.environ.items() if k.startswith("PALPATE_")}},
                       open(%r, "w"))
             """ % (PYTHON, out)))
@@ -467,19 +521,39 @@ class LauncherTest(unittest.TestCase):
             processes:
               - name: source
                 backend: cyclonedds
+                qos_overrides: {/a/js: loop}
                 components:
                   - type: palpate::JointStateSource
                     name: mtm_source
                     parameters: {rate_hz: 1000}
+                    remap: {joint_states: /a/js}
+              - name: echo
+                command: ["/bin/true"]
             """
         graph = self.write_graph(text % ("qos_file: " + qos))
         r = self.launch(graph, "--container", fake)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         got = json.loads(read(out))
-        self.assertEqual(got["argv"], ["--graph", os.path.abspath(graph), "--process", "source",
-                                       "--backend", "cyclonedds", "--domain", "7", "--qos", qos])
+        spec_file = got["argv"][1]
+        self.assertEqual(got["argv"], ["--spec", spec_file, "--backend", "cyclonedds", "--domain", "7",
+                                       "--qos", qos])
+        self.assertEqual(os.path.basename(spec_file), "source.yaml")
+        self.assertFalse(os.path.exists(os.path.dirname(spec_file)), "spec directory left behind")
+        self.assertEqual(got["spec"], {
+            "process": "source",
+            "components": [{"type": "palpate::JointStateSource", "name": "mtm_source",
+                            "parameters": {"rate_hz": 1000}, "remap": {"joint_states": "/a/js"}}],
+            "qos_overrides": {"/a/js": "loop"}})
         self.assertEqual(got["env"], {"PALPATE_DDS_BACKEND": "cyclonedds", "PALPATE_DOMAIN_ID": "7",
                                       "PALPATE_PROCESS_NAME": "source"})
+        # --print-spec prints the same spec, and is what the package's process_spec returns.
+        printed = subprocess.run([LAUNCH, graph, "--print-spec", "source"], capture_output=True, text=True,
+                                 env=self.env(), check=True).stdout
+        self.assertEqual(yaml.safe_load(printed), got["spec"])
+        self.assertEqual(graph_mod.process_spec(graph_mod.load_graph(graph, environ={}), "source"), got["spec"])
+        r = self.launch(graph, "--print-spec", "echo")
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("runs a command", r.stderr)
         os.unlink(out)
 
         # Without a qos_file there is no --qos; PALPATE_CONTAINER is honoured.
@@ -487,8 +561,265 @@ class LauncherTest(unittest.TestCase):
         r = self.launch(graph, "--domain", "3", env=self.env(PALPATE_CONTAINER=fake))
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         got = json.loads(read(out))
-        self.assertEqual(got["argv"], ["--graph", os.path.abspath(graph), "--process", "source",
-                                       "--backend", "cyclonedds", "--domain", "3"])
+        self.assertEqual(got["argv"], ["--spec", got["argv"][1], "--backend", "cyclonedds", "--domain", "3"])
+
+
+def ports(process, components, status_profile="status"):
+    """A --ports-json answer: components = [(name, type, [(port, topic, ros_type, direction, qos)])]."""
+    def port(port, topic, ros_type, direction, qos):
+        return {"port": port, "topic": topic, "ros_type": ros_type, "direction": direction, "qos": qos,
+                "type": ros_type.replace("/msg/", "::msg::dds_::") + "_"}
+    return {"process": process,
+            "components": [{"name": n, "type": t, "ports": [port(*x) for x in ps], "parameters": []}
+                           for n, t, ps in components],
+            "container_ports": [port("status", "/palpate/status", "palpate_msgs/msg/ComponentStatus", "out",
+                                     status_profile)]}
+
+
+class PackageTest(unittest.TestCase):
+    """The package by import: paths, the schema, the spec, the description, the docs."""
+
+    def setUp(self):
+        self._tmp = tempfile.TemporaryDirectory(prefix="palpate-launch-pkg-")
+        self.addCleanup(self._tmp.cleanup)
+        self.dir = os.path.realpath(self._tmp.name)
+
+    def touch(self, *parts, executable=False, text=""):
+        path = os.path.join(self.dir, *parts)
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        with open(path, "w") as f:
+            f.write(text)
+        if executable:
+            os.chmod(path, 0o755)
+        return path
+
+    def graph(self, text, cwd=None, root=None):
+        path = self.touch("g.yaml", text=textwrap.dedent(text))
+        return graph_mod.load_graph(path, environ={}, cwd=cwd or self.dir, root=root or self.dir)
+
+    # -- where things are ------------------------------------------------------
+    def test_data_root_and_container_in_a_checkout(self):
+        root = os.path.join(self.dir, "checkout")
+        os.makedirs(os.path.join(root, "bringup"))
+        self.assertEqual(locate.data_root(os.path.join(root, "bringup")), root)
+        self.assertFalse(locate.is_install(root))
+        installed = self.touch("checkout", "install", "palpate", "lib", "palpate", "palpate_container",
+                               executable=True)
+        built = self.touch("checkout", "build", "palpate", "components", "container", "palpate_container",
+                           executable=True)
+        flat = self.touch("checkout", "build", "palpate", "palpate_container", executable=True)
+        self.assertEqual(locate.find_container(environ={}, root=root), installed)
+        os.unlink(installed)
+        self.assertEqual(locate.find_container(environ={}, root=root), built)
+        os.unlink(built)
+        self.assertEqual(locate.find_container(environ={}, root=root), flat)
+        os.chmod(flat, 0o644)   # not executable: not a container
+        with self.assertRaises(ConfigError) as raised:
+            locate.find_container(environ={}, root=root)
+        for tried in (installed, built, flat):
+            self.assertIn(tried, str(raised.exception))
+
+    def test_data_root_and_container_in_an_install(self):
+        share = os.path.join(self.dir, "prefix", "share", "palpate")
+        os.makedirs(os.path.join(share, "bringup"))
+        self.assertEqual(locate.data_root(os.path.join(share, "bringup")), share)
+        self.assertTrue(locate.is_install(share))
+        # A checkout-like install/ under share/palpate is not looked at.
+        self.touch("prefix", "share", "palpate", "install", "palpate", "lib", "palpate", "palpate_container",
+                   executable=True)
+        with self.assertRaises(ConfigError) as raised:
+            locate.find_container(environ={}, root=share)
+        expected = os.path.join(self.dir, "prefix", "lib", "palpate", "palpate_container")
+        self.assertIn("tried %s." % expected, str(raised.exception))
+        self.touch("prefix", "lib", "palpate", "palpate_container", executable=True)
+        self.assertEqual(locate.find_container(environ={}, root=share), expected)
+        # --container and $PALPATE_CONTAINER come first.
+        other = self.touch("other_container", executable=True)
+        self.assertEqual(locate.find_container(other, environ={}, root=share), other)
+        self.assertEqual(locate.find_container(environ={"PALPATE_CONTAINER": other}, root=share), other)
+
+    def test_relative_paths_resolve_against_the_working_directory_then_the_data_root(self):
+        root, cwd = os.path.join(self.dir, "root"), os.path.join(self.dir, "cwd")
+        in_root = self.touch("root", "config", "qos.yaml")
+        self.touch("root", "config", "only_in_root.yaml")
+        in_cwd = self.touch("cwd", "config", "qos.yaml")
+        self.assertEqual(locate.resolve_path("config/qos.yaml", root=root, cwd=cwd)[0], in_cwd)
+        self.assertEqual(locate.resolve_path("config/only_in_root.yaml", root=root, cwd=cwd)[0],
+                         os.path.join(root, "config", "only_in_root.yaml"))
+        self.assertEqual(locate.resolve_path(in_root, root=root, cwd=cwd)[0], in_root)
+        missing, tried = locate.resolve_path("config/none.yaml", root=root, cwd=cwd)
+        self.assertEqual(tried, [os.path.join(cwd, "config", "none.yaml"), os.path.join(root, "config", "none.yaml")])
+        text = "qos_file: config/qos.yaml\nprocesses:\n  - name: a\n    command: [/bin/true]\n"
+        self.assertEqual(self.graph(text, cwd=cwd, root=root)["qos"], in_cwd)
+        os.unlink(in_cwd)
+        self.assertEqual(self.graph(text, cwd=cwd, root=root)["qos"], in_root)
+        os.unlink(in_root)
+        with self.assertRaises(ConfigError) as raised:
+            self.graph(text, cwd=cwd, root=root)
+        self.assertIn("qos_file: file not found: %s nor %s" % (os.path.join(cwd, "config", "qos.yaml"), in_root),
+                      str(raised.exception))
+
+    def test_installed_copy_runs_on_its_own(self):
+        # bringup/ copied to PREFIX/share/palpate/bringup, a container in PREFIX/lib/palpate, the
+        # QoS file in PREFIX/share/palpate/config: run from a directory that holds none of them.
+        share = os.path.join(self.dir, "prefix", "share", "palpate")
+        shutil.copytree(os.path.join(REPO, "bringup", "palpate_launch"), os.path.join(share, "bringup", "palpate_launch"),
+                        ignore=shutil.ignore_patterns("__pycache__"))
+        shutil.copy2(LAUNCH, os.path.join(share, "bringup", "launch"))
+        qos = self.touch("prefix", "share", "palpate", "config", "qos.yaml", text="{}\n")
+        out = os.path.join(self.dir, "argv.json")
+        self.touch("prefix", "lib", "palpate", "palpate_container", executable=True,
+                   text="#!%s\nimport json, sys\njson.dump(sys.argv[1:], open(%r, 'w'))\n" % (PYTHON, out))
+        graph = self.touch("elsewhere", "g.yaml", text="qos_file: config/qos.yaml\nprocesses:\n"
+                           "  - name: p\n    components: [{type: T, name: n}]\n")
+        env = {k: v for k, v in os.environ.items() if not k.startswith("PALPATE_")}
+        r = subprocess.run([os.path.join(share, "bringup", "launch"), "g.yaml"], cwd=os.path.dirname(graph),
+                           env=env, capture_output=True, text=True, timeout=20)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        argv = json.loads(read(out))
+        self.assertEqual(argv[0], "--spec")
+        self.assertEqual(argv[2:], ["--backend", "fastdds", "--domain", "0", "--qos", qos])
+
+    # -- the schema and the spec -------------------------------------------------
+    def test_component_schema(self):
+        base = "processes:\n  - name: a\n    components:\n      - {type: T, name: n%s}\n"
+        for title, extra, expected in (
+                ("unknown component key", ", colour: red", "processes[0].components[0].colour"),
+                ("remap not a mapping", ", remap: [a]", "processes[0].components[0].remap"),
+                ("remap to a non-string", ", remap: {a: [b]}", "processes[0].components[0].remap"),
+                ("parameters not a mapping", ", parameters: 3", "processes[0].components[0].parameters")):
+            with self.subTest(title):
+                with self.assertRaises(ConfigError) as raised:
+                    self.graph(base % extra)
+                self.assertIn(expected, str(raised.exception))
+        with self.assertRaises(ConfigError) as raised:
+            self.graph("processes:\n  - name: a\n    qos_overrides: {/t: loop}\n    command: [/bin/true]\n")
+        self.assertIn("processes[0].qos_overrides", str(raised.exception))
+
+    def test_process_spec_is_the_resolved_part_of_one_process(self):
+        g = self.graph("""\
+            processes:
+              - name: a
+                qos_overrides: {/x: loop}
+                components:
+                  - {type: palpate::A, name: a1, parameters: {k: [1, 2.5]}, remap: {out: /x}}
+                  - {type: palpate::B, name: b1, parameters: {}}
+              - name: b
+                components: [{type: palpate::C, name: c1}]
+              - name: c
+                command: [/bin/true]
+            """)
+        self.assertEqual(graph_mod.process_spec(g, "a"), {
+            "process": "a",
+            "components": [{"type": "palpate::A", "name": "a1", "parameters": {"k": [1, 2.5]}, "remap": {"out": "/x"}},
+                           {"type": "palpate::B", "name": "b1"}],
+            "qos_overrides": {"/x": "loop"}})
+        self.assertEqual(graph_mod.process_spec(g, "b"),
+                         {"process": "b", "components": [{"type": "palpate::C", "name": "c1"}]})
+        for name in ("c", "nope"):
+            with self.assertRaises(ConfigError):
+                graph_mod.process_spec(g, name)
+        path = graph_mod.write_spec(g, "a", self.dir)
+        with open(path) as f:
+            self.assertEqual(yaml.safe_load(f), graph_mod.process_spec(g, "a"))
+        self.assertEqual(set(graph_mod.process_spec(g, "a")), set(graph_mod.SPEC_KEYS))
+
+    def test_build_children(self):
+        g = self.graph("domain: 9\nprocesses:\n  - name: a\n    backend: cyclonedds\n"
+                       "    components: [{type: T, name: n}]\n  - name: b\n    env: {X: 1}\n"
+                       "    command: [/bin/echo, 2]\n")
+        a, b = supervisor.build_children(g, "/c", {"a": "/tmp/s/a.yaml"}, environ={"HOME": "/h"})
+        self.assertEqual(a.argv, ["/c", "--spec", "/tmp/s/a.yaml", "--backend", "cyclonedds", "--domain", "9"])
+        self.assertEqual(b.argv, ["/bin/echo", "2"])
+        self.assertEqual(b.env, {"HOME": "/h", "X": "1", "PALPATE_DDS_BACKEND": "fastdds",
+                                 "PALPATE_DOMAIN_ID": "9", "PALPATE_PROCESS_NAME": "b"})
+
+    def test_stop_timeouts_are_stated(self):
+        self.assertIn("--sigkill-timeout", cli.parser().format_help())
+        help_text = " ".join(cli.parser().epilog.split())
+        self.assertIn("SIGINT, then SIGTERM after --sigterm-timeout seconds (default 5)", help_text)
+        self.assertIn("then SIGKILL after a further --sigkill-timeout seconds (default 5)", help_text)
+        for doc in (supervisor.__doc__, cli.__doc__):
+            self.assertIn("SIGINT", doc)
+            self.assertIn("5 s", doc)
+        args = cli.parse_args(["g.yaml"])
+        self.assertEqual((args.sigterm_timeout, args.sigkill_timeout), (5.0, 5.0))
+        args = cli.parse_args(["g.yaml", "--sigterm-timeout", "0.5", "--sigkill-timeout", "2"])
+        self.assertEqual((args.sigterm_timeout, args.sigkill_timeout), (0.5, 2.0))
+
+    # -- the description and the docs --------------------------------------------
+    def described(self):
+        g = self.graph("""\
+            processes:
+              - name: src
+                components: [{type: palpate::S, name: s}]
+              - name: sink
+                components: [{type: palpate::K, name: k}]
+              - name: tool
+                command: [/bin/sleep, 1]
+            """)
+        answers = {
+            "src": ports("src", [("s", "palpate::S", [("js", "/a/js", "sensor_msgs/msg/JointState", "out", "loop"),
+                                                      ("off", "", "std_msgs/msg/Empty", "in", "loop")])]),
+            "sink": ports("sink", [("k", "palpate::K", [("in", "/a/js", "sensor_msgs/msg/JointState", "in",
+                                                         "command_reliable"),
+                                                        ("clutch", "/pedal", "sensor_msgs/msg/Joy", "in", "loop")])]),
+        }
+        return describe.join_ports("g.yaml", [(p, answers.get(p["name"])) for p in g["processes"]])
+
+    def test_description_joins_ports_by_topic(self):
+        d = self.described()
+        self.assertEqual([t["topic"] for t in d["topics"]], ["/a/js", "/pedal", "/palpate/status"])
+        js, pedal, status = d["topics"]
+        self.assertEqual(js["producers"], ["src/s.js"])
+        self.assertEqual(js["consumers"], ["sink/k.in"])
+        self.assertEqual(js["ros_types"], ["sensor_msgs/msg/JointState"])
+        self.assertEqual(js["qos"], [{"profile": "loop", "endpoints": ["src/s.js"]},
+                                     {"profile": "command_reliable", "endpoints": ["sink/k.in"]}])
+        self.assertEqual(pedal["producers"], [])
+        self.assertEqual(status["producers"], ["src/container.status", "sink/container.status"])
+        self.assertEqual(d["processes"][2], {"name": "tool", "kind": "command", "command": ["/bin/sleep", "1"]})
+
+    def test_description_as_markdown(self):
+        self.assertEqual(describe.markdown(self.described()), textwrap.dedent("""\
+            | topic | ROS type | producers | consumers | QoS profile |
+            |---|---|---|---|---|
+            | `/a/js` | sensor_msgs/msg/JointState | `src/s.js` | `sink/k.in` | loop (`src/s.js`); command_reliable (`sink/k.in`) |
+            | `/pedal` | sensor_msgs/msg/Joy | — | `sink/k.clutch` | loop |
+            | `/palpate/status` | palpate_msgs/msg/ComponentStatus | `src/container.status`, `sink/container.status` | — | status |
+
+            Command processes (their ports are unknown): `tool` (`/bin/sleep 1`).
+            """))
+
+    def test_docs_tables_are_regenerated_between_their_markers(self):
+        text = ("# Doc\n\nbefore\n<!-- graph-table: bringup/a.yaml -->\n| old |\n<!-- end graph-table -->\n"
+                "middle\n<!-- graph-table: bringup/b.yaml -->\n<!-- end graph-table -->\nafter\n")
+        self.assertEqual(docs.tables(text), [("bringup/a.yaml", "| old |\n"), ("bringup/b.yaml", "")])
+        new = docs.regenerate(text, lambda g: "| %s |\n" % g)
+        self.assertEqual(new, text.replace("| old |\n", "| bringup/a.yaml |\n").replace(
+            "b.yaml -->\n", "b.yaml -->\n| bringup/b.yaml |\n"))
+        self.assertEqual(docs.regenerate(new, lambda g: "| %s |\n" % g), new)
+        doc = self.touch("doc.md", text=text)
+        self.assertEqual([d for d, _, _ in docs.stale([doc], lambda g: "| %s |\n" % g)], [doc])
+        self.assertEqual(docs.update([doc], lambda g: "| %s |\n" % g), [doc])
+        self.assertEqual(docs.stale([doc], lambda g: "| %s |\n" % g), [])
+
+    def test_describe_on_the_command_line(self):
+        answer = ports("p", [("n", "palpate::T", [("out", "/t", "std_msgs/msg/Empty", "out", "loop")])])
+        argv_log = os.path.join(self.dir, "argv")
+        fake = self.touch("fake_container", executable=True, text=(
+            "#!%s\nimport sys\nopen(%r, 'a').write(' '.join(sys.argv[1:]) + '\\n')\nprint(%r)\n"
+            % (PYTHON, argv_log, json.dumps(answer))))
+        graph = self.touch("g.yaml", text="processes:\n  - name: p\n    backend: cyclonedds\n"
+                           "    components: [{type: palpate::T, name: n}]\n")
+        r = subprocess.run([LAUNCH, "--describe", graph, "--container", fake], capture_output=True, text=True,
+                           timeout=20)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("| `/t` | std_msgs/msg/Empty | `p/n.out` | — | loop |", r.stdout)
+        self.assertRegex(read(argv_log), r"^--spec \S+/p\.yaml --ports-json --backend cyclonedds\n$")
+        r = subprocess.run([LAUNCH, "--describe", graph, "--container", fake, "--describe-format", "json"],
+                           capture_output=True, text=True, timeout=20)
+        self.assertEqual(json.loads(r.stdout)["topics"][0]["producers"], ["p/n.out"])
 
 
 if __name__ == "__main__":

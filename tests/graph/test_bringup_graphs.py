@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Every graph file in bringup/ and bringup/sensors/ validates, and every process in it configures and activates
-its components (run for a second on this test's own domain, then stopped cleanly); the
-generated closed-loop graphs match their generator.
+its components from the spec the launcher hands it (bringup/launch --print-spec; run for a
+second on this test's own domain, then stopped cleanly); the generated closed-loop graphs
+match their generator.
 
 usage: test_bringup_graphs.py CONTAINER
 """
@@ -9,11 +10,12 @@ import glob
 import os
 import subprocess
 import sys
+import tempfile
 import unittest
 
-import yaml
-
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(ROOT, "bringup"))
+from palpate_launch import graph as launch_graph  # noqa: E402
 CONTAINER = None
 DOMAIN = 68
 
@@ -26,12 +28,16 @@ class BringupGraphs(unittest.TestCase):
         for g in graphs:
             check = subprocess.run([os.path.join(ROOT, "bringup", "launch"), "--check", g], capture_output=True, text=True)
             self.assertEqual(check.returncode, 0, f"{g}: {check.stdout}{check.stderr}")
-            doc = yaml.safe_load(open(g))
-            for p in doc["processes"]:
+            for p in launch_graph.load_graph(g)["processes"]:
                 if "components" not in p:
                     continue
-                r = subprocess.run([CONTAINER, "--graph", g, "--process", p["name"], "--domain", str(DOMAIN),
-                                    "--duration", "1"], capture_output=True, text=True, timeout=60, cwd=ROOT)
+                spec = subprocess.run([os.path.join(ROOT, "bringup", "launch"), g, "--print-spec", p["name"]],
+                                      capture_output=True, text=True, check=True).stdout
+                with tempfile.NamedTemporaryFile("w", suffix=".yaml") as f:
+                    f.write(spec)
+                    f.flush()
+                    r = subprocess.run([CONTAINER, "--spec", f.name, "--domain", str(DOMAIN), "--duration", "1"],
+                                       capture_output=True, text=True, timeout=60, cwd=ROOT)
                 self.assertEqual(r.returncode, 0, f"{g} process {p['name']}: {r.stdout}{r.stderr}")
                 self.assertIn("active", r.stdout + r.stderr, f"{g} process {p['name']}")
 

@@ -54,7 +54,8 @@ processes:
                 time.sleep(0.2)
             self.assertTrue(shm_files() - before, "the graph did not use Fast DDS shared memory")
             time.sleep(1.0)
-            relay = subprocess.run(["pgrep", "-f", "--", f"--graph {graph} --process relay"],
+            # The launcher's container child for process relay runs on relay's spec file.
+            relay = subprocess.run(["pgrep", "-P", str(launcher.pid), "-f", "--", r"--spec [^ ]*/relay\.yaml "],
                                    capture_output=True, text=True).stdout.split()
             self.assertEqual(len(relay), 1, relay)
             os.kill(int(relay[0]), signal.SIGKILL)   # no chance to clean up

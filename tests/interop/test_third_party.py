@@ -14,6 +14,8 @@ import unittest
 
 CONTAINER = CLI = PEER = CLOUD = None
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(ROOT, "bringup"))
+from palpate_launch import graph as launch_graph  # noqa: E402  (the graph schema and the container's spec)
 LOOPBACK = ("<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface address=\"127.0.0.1\"/>"
             "</Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery>"
             "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>31</MaxAutoParticipantIndex>"
@@ -24,14 +26,15 @@ class ThirdParty(unittest.TestCase):
     def start_component(self, component, backend, domain):
         """One palpate component (a YAML flow mapping) in its own container process on the
         test's domain and loopback; returns the process and the environment for its peers."""
-        graph = tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False)
-        graph.write(f"processes:\n  - name: p\n    components:\n      - {component}\n")
-        graph.close()
-        self.addCleanup(os.unlink, graph.name)
+        tmp = tempfile.TemporaryDirectory(prefix="palpate-third-party-")
+        self.addCleanup(tmp.cleanup)
+        graph = os.path.join(tmp.name, "graph.yaml")
+        with open(graph, "w") as f:
+            f.write(f"processes:\n  - name: p\n    components:\n      - {component}\n")
+        spec = launch_graph.write_spec(launch_graph.load_graph(graph), "p", tmp.name)
         env = dict(os.environ, PALPATE_DOMAIN_ID=str(domain), CYCLONEDDS_URI=LOOPBACK)
-        proc = subprocess.Popen([CONTAINER, "--graph", graph.name, "--process", "p", "--backend", backend,
-                                 "--domain", str(domain)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                text=True, env=env)
+        proc = subprocess.Popen([CONTAINER, "--spec", spec, "--backend", backend, "--domain", str(domain)],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
         return proc, env
 
     def run_graph(self, backend, domain):

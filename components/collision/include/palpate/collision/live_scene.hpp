@@ -1,0 +1,138 @@
+// collision::LiveScene — the scene the haptic loop queries while new meshes arrive.
+//
+// Meshes arrive by id (MeshUpdate): a newer revision replaces its id, an older or equal one
+// is ignored, an empty mesh removes the id, a malformed one is rejected without touching the
+// scene. The builder side merges the parts and builds a SceneModel and its SprQuery off the
+// loop — refitted from the previous model when only vertices moved (a sensed surface
+// breathing), built anew otherwise — and hands the finished Scene to the loop side.
+//
+// Three kinds of caller, one thread each:
+//   any thread    submit(), reject(), status(), wake()
+//   builder       wait(), update(), parts(); frees every scene the loop gave back
+//   loop          current(), stage(), swap_in(): no allocation, no lock, no free
+//
+// Hand-over (each slot a Mailbox: one atomic pointer, std::unique_ptr in and out):
+//   builder ──ready──▶ loop: stage() takes the newest built scene after a contact is out and
+//       warms it with one query at the current pose (the first query on a new mesh is
+//       mostly cache misses and the proxy settling onto the moved surface — off a contact's
+//       latency this way); swap_in() at the next pose makes it current, the proxy carried
+//       over (SprQuery::continue_from).
+//   loop ──retired──▶ builder: the scene swapped out, freed by the builder. stage() takes a
+//       new scene only once the builder emptied that slot, so the loop never holds two.
+// An unconsumed ready scene is replaced by a newer one (the builder frees the stale one).
+#pragma once
+
+#include <palpate/scene_io.hpp>
+#include <palpate/spr_collision.hpp>
+#include <palpate/collision/mailbox.hpp>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace palpate::collision {
+
+/// One mesh for the scene, as it arrives (from a topic or anywhere else).
+struct MeshUpdate {
+  ScenePart part;          ///< id, X_SK and the mesh in K; no triangles: remove the id
+  uint32_t revision = 0;   ///< per id: only a newer revision replaces a mesh
+  int64_t stamp_ns = 0;    ///< when the mesh was measured (0: unknown)
+};
+
+/// What the loop queries: a model and the query buffers made for it. No query: the scene is
+/// empty (every part removed).
+struct Scene {
+  std::shared_ptr<const SceneModel> model;  ///< shared with the builder as the refit source
+  std::unique_ptr<SprQuery> query;          ///< refers to *model (declared after it: freed first)
+  int64_t stamp_ns = 0;                     ///< newest stamp among the meshes it holds (0: none)
+};
+
+struct LiveSceneOptions {
+  SprOptions query;
+  double crease_deg = 30;  ///< SceneModel's crease angle (deg)
+};
+
+struct LiveSceneStatus {
+  uint64_t builds = 0, refits = 0;  ///< scenes built anew / refitted, the initial one included
+  uint64_t freed = 0;               ///< scenes freed by the builder (given back or stale)
+  double last_build_s = 0;          ///< the newest scene's build or refit time
+  std::string error;                ///< the latest rejection or build failure ("" none)
+};
+
+/// What one update() did.
+struct UpdateOutcome {
+  bool changed = false;   ///< the set of parts changed (a new scene was handed over, or failed)
+  bool refit = false;     ///< the new scene was refitted from the previous one
+};
+
+class LiveScene {
+ public:
+  /// Builds the first scene from `parts` (none: an empty scene) and makes it current.
+  /// Throws MeshError from SceneModel or std::invalid_argument from SprQuery.
+  LiveScene(const LiveSceneOptions& options, std::vector<ScenePart> parts);
+  ~LiveScene();
+  LiveScene(const LiveScene&) = delete;
+  LiveScene& operator=(const LiveScene&) = delete;
+
+  // ---- any thread ----
+  /// Queues a mesh; a queued one of the same id not yet taken by update() is superseded.
+  void submit(MeshUpdate update);
+  /// Records a mesh the caller could not even convert (e.g. a malformed pose).
+  void reject(const std::string& why);
+  LiveSceneStatus status() const;
+  /// Makes wait() return now (e.g. for work the builder's owner has besides updates).
+  void wake();
+  /// Makes every wait() return false from now on.
+  void stop();
+
+  // ---- builder thread ----
+  /// Frees what the loop gave back, then waits up to `timeout` for a submitted mesh.
+  /// Returns false once stop() was called.
+  bool wait(std::chrono::milliseconds timeout);
+  /// Applies the queued meshes and, if the parts changed, builds the new scene and hands it
+  /// to the loop. Errors go to status().error.
+  UpdateOutcome update();
+  /// The parts as they stand (the scene file's and the accepted meshes).
+  const std::vector<ScenePart>& parts() const { return parts_; }
+
+  // ---- loop thread: no allocation, no lock, no free ----
+  /// The scene to query now (never null; its query is null while the scene is empty).
+  const Scene& current() const { return *current_; }
+  SprQuery* query() { return current_->query.get(); }
+  /// After a contact is out: takes a ready scene, if any and if the builder has freed the
+  /// last one given back, and warms it with one query at (p_SoT_S, v_T_S).
+  void stage(const Eigen::Vector3d& p_SoT_S, const Eigen::Vector3d& v_T_S);
+  /// At the next pose: a staged scene becomes current and the old one goes back to the
+  /// builder. Returns the new scene's stamp_ns (0 if it has none), or -1 if nothing changed.
+  int64_t swap_in();
+
+ private:
+  bool apply(const MeshUpdate& u);  // true when the parts changed; throws on a bad mesh
+  std::unique_ptr<Scene> build(bool* refitted);
+  void free_retired();
+
+  const LiveSceneOptions options_;
+  // Loop-thread state.
+  std::unique_ptr<Scene> current_, staged_;
+  // Hand-over.
+  Mailbox<Scene> ready_, retired_;
+  // Builder-thread state.
+  std::vector<ScenePart> parts_;
+  std::map<std::string, uint32_t> revisions_;
+  std::map<std::string, int64_t> stamps_;
+  std::shared_ptr<const SceneModel> newest_;  // the newest model built: the refit source
+  // Shared, under mutex_.
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<MeshUpdate> pending_;
+  LiveSceneStatus status_;
+  bool stop_ = false, woken_ = false;
+};
+
+}  // namespace palpate::collision

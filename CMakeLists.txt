@@ -24,17 +24,25 @@ find_package(orocos_kdl REQUIRED)
 find_package(urdfdom REQUIRED)
 
 include(GNUInstallDirs)
-# Installed programs find palpate's libraries without LD_LIBRARY_PATH.
-set(CMAKE_INSTALL_RPATH "${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}")
+# Installed programs find palpate's libraries relative to themselves (lib/, lib/palpate/,
+# bin/), so a copied install runs on its own libraries and data.
+set(CMAKE_INSTALL_RPATH "\$ORIGIN:\$ORIGIN/..:\$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 enable_testing()
 include(cmake/PalpateIdl.cmake)
 include(cmake/PalpateComponent.cmake)
 
-# Where a built tree finds config/, bringup/ and scene_meshes/ (tests and tools).
-set(PALPATE_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+# The build tree has the install's layout for data: lib/libpalpate_base.so finds
+# share/palpate/ beside it (components/base). Here share/palpate/ links to the checkout's
+# data; the install copies it, so installed binaries never read the checkout.
+set(PALPATE_BUILD_DATA_DIR ${PROJECT_BINARY_DIR}/share/palpate)
+file(MAKE_DIRECTORY ${PALPATE_BUILD_DATA_DIR})
+foreach(dir config bringup scene_meshes tools)
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${dir} ${PALPATE_BUILD_DATA_DIR}/${dir} SYMBOLIC)
+endforeach()
 
 add_subdirectory(idl)
 add_subdirectory(components)
 add_subdirectory(tests)
 
-install(DIRECTORY config bringup scene_meshes DESTINATION share/palpate USE_SOURCE_PERMISSIONS)
+install(DIRECTORY config bringup scene_meshes tools DESTINATION share/palpate USE_SOURCE_PERMISSIONS
+        PATTERN __pycache__ EXCLUDE)

@@ -30,7 +30,7 @@ function(palpate_add_unit_test test_name exe)
   cmake_parse_arguments(ARG "COUNT_ALLOCATIONS" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
   add_executable(${exe} ${ARG_SOURCES})
   target_compile_definitions(${exe} PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_link_libraries(${exe} PRIVATE ${ARG_LIBS} GTest::gtest_main)
+  target_link_libraries(${exe} PRIVATE ${ARG_LIBS} palpate_base GTest::gtest_main)
   if(ARG_COUNT_ALLOCATIONS)
     # As a whole archive, so its malloc interposes for the entire binary.
     target_link_libraries(${exe} PRIVATE -Wl,--whole-archive palpate_alloc_counter -Wl,--no-whole-archive)

@@ -1,4 +1,5 @@
 # Libraries first, then components, then the container that links them all.
+add_subdirectory(base)
 add_subdirectory(dds)
 add_subdirectory(framework)
 add_subdirectory(robot_model)

@@ -45,7 +45,6 @@ set_source_files_properties(${joint_state_pubsub_for_tests} PROPERTIES GENERATED
 function(palpate_add_component_test test_name exe source)
   add_executable(${exe} ${source})
   target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
-  target_compile_definitions(${exe} PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(${exe} PRIVATE palpate_framework GTest::gtest_main
                         -Wl,--no-as-needed ${palpate_component_libs} -Wl,--as-needed)
   add_test(NAME ${test_name} COMMAND ${exe})
@@ -55,7 +54,6 @@ endfunction()
 add_executable(test_mtm_components master/test_mtm_components.cpp master/raw_fastdds_relay.cpp ${joint_state_pubsub_for_tests})
 add_dependencies(test_mtm_components palpate_msgs)
 target_include_directories(test_mtm_components PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
-target_compile_definitions(test_mtm_components PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(test_mtm_components PRIVATE palpate_framework palpate_gravity_id GTest::gtest_main fastrtps
                       -Wl,--whole-archive palpate_alloc_counter -Wl,--no-whole-archive
                       -Wl,--no-as-needed ${palpate_component_libs} -Wl,--as-needed)
@@ -82,6 +80,10 @@ palpate_add_component_test(slave.collision_component test_collision_component sl
 add_test(NAME graph.bringup_graphs
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/graph/test_bringup_graphs.py $<TARGET_FILE:palpate_container>)
 set_tests_properties(graph.bringup_graphs PROPERTIES TIMEOUT 180)
+# The topic tables in docs/ against the declarations (tools/update_graph_docs.py rewrites them).
+add_test(NAME graph.docs_tables
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/graph/test_graph_docs.py $<TARGET_FILE:palpate_container>)
+set_tests_properties(graph.docs_tables PROPERTIES TIMEOUT 180)
 
 palpate_add_component_test(perception.component test_perception_component perception/test_perception_component.cpp)
 target_link_libraries(test_perception_component PRIVATE palpate_perception_core)

@@ -3,6 +3,5 @@ target_link_libraries(palpate PRIVATE palpate_dds palpate_msgs)
 install(TARGETS palpate RUNTIME DESTINATION bin)
 
 add_executable(palpate_monitor palpate_monitor.cpp)
-target_compile_definitions(palpate_monitor PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(palpate_monitor PRIVATE palpate_framework)
 install(TARGETS palpate_monitor RUNTIME DESTINATION bin)

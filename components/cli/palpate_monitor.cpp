@@ -11,6 +11,7 @@
 // folder gets contact.csv, wrench.csv, status.csv (every status sample), scene_<id>.obj (in
 // the PSM base frame) and summary.txt; the loop latency in the summary is mtm_control's
 // (MTM sample → teleop → PSM → contact → effort command, from stamps).
+#include <palpate/base/data_path.hpp>
 #include <palpate/dds/qos.hpp>
 #include <palpate/dds/subscription.hpp>
 #include <palpate/msgs.hpp>
@@ -78,7 +79,7 @@ double percentile(std::vector<double> v, double q) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string out_dir, backend, qos_file = std::string(PALPATE_SOURCE_DIR) + "/config/qos.yaml";
+  std::string out_dir, backend, qos_file;
   double duration = 0;
   int domain = -1;
   bool quiet = false, from_first = false;
@@ -104,7 +105,8 @@ int main(int argc, char** argv) {
     if (!backend.empty()) o.backend = dds::parse_backend(backend);
     if (domain >= 0) o.domain_id = domain;
     o.name = "palpate_monitor";
-    const dds::QosConfig qos = dds::QosConfig::load_file(qos_file);
+    const dds::QosConfig qos = dds::QosConfig::load_file(
+        qos_file.empty() ? data_dir() + "/config/qos.yaml" : resolve_data_path(qos_file));
     auto p = dds::Participant::create(o);
     std::mutex m;
     std::vector<ContactRow> contacts;

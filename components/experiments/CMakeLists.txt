@@ -5,13 +5,11 @@ target_link_libraries(palpate_experiments PUBLIC palpate_mtm_sim_core palpate_mt
 install(TARGETS palpate_experiments LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
 add_executable(palpate_virtual_wall src/virtual_wall_main.cpp)
-target_compile_definitions(palpate_virtual_wall PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(palpate_virtual_wall PRIVATE palpate_experiments)
+target_link_libraries(palpate_virtual_wall PRIVATE palpate_experiments palpate_base)
 install(TARGETS palpate_virtual_wall RUNTIME DESTINATION lib/palpate)
 
 add_executable(test_experiments test/test_virtual_wall.cpp)
-target_compile_definitions(test_experiments PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(test_experiments PRIVATE palpate_experiments GTest::gtest_main)
+target_link_libraries(test_experiments PRIVATE palpate_experiments palpate_base GTest::gtest_main)
 add_test(NAME experiments.virtual_wall COMMAND test_experiments)
 set_tests_properties(experiments.virtual_wall PROPERTIES TIMEOUT 300)
 

@@ -6,6 +6,7 @@
 // Without --dds: against the simulated MTM in lock step (deterministic, fast).
 // With --dds: against whatever publishes /<arm>/measured_js and accepts /<arm>/servo_jp —
 // palpate's mtm_sim, or a real dVRK MTM — with the same procedure code.
+#include <palpate/base/data_path.hpp>
 #include <palpate/dds/participant.hpp>
 #include <palpate/gravity_id.hpp>
 #include <palpate/mtm_plant.hpp>
@@ -21,7 +22,7 @@ using namespace palpate;
 using JointState = sensor_msgs::msg::dds_::JointState_;
 
 int main(int argc, char** argv) {
-  std::string out = std::string(PALPATE_SOURCE_DIR) + "/config/mtm_gravity.yaml", arm_name = "MTMR", backend;
+  std::string out = "mtm_gravity.yaml", arm_name = "MTMR", backend;
   size_t configs = 36, held_out = 12;
   unsigned seed = 21;
   bool use_dds = false;
@@ -50,7 +51,7 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    const robot::Model model = robot::Model::from_urdf_file(std::string(PALPATE_SOURCE_DIR) + "/config/mtm.urdf",
+    const robot::Model model = robot::Model::from_urdf_file(palpate::data_dir() + "/config/mtm.urdf",
                                                             arm_name + "_base", arm_name + "_tool");
     const int n = model.dof();
     gravity_id::ArmInterface arm;
@@ -80,7 +81,7 @@ int main(int argc, char** argv) {
       if (domain >= 0) o.domain_id = domain;
       o.name = "palpate_identify_gravity";
       participant = dds::Participant::create(o);
-      const dds::QosConfig qos = dds::QosConfig::load_file(std::string(PALPATE_SOURCE_DIR) + "/config/qos.yaml");
+      const dds::QosConfig qos = dds::QosConfig::load_file(palpate::data_dir() + "/config/qos.yaml");
       jp_pub = std::make_unique<dds::Publisher<JointState>>(*participant, "/" + arm_name + "/servo_jp", qos.profile("command_reliable"));
       js_sub = std::make_unique<dds::Subscription<JointState>>(*participant, "/" + arm_name + "/measured_js", qos.profile("loop"));
       cmd.name(model.joint_names());

@@ -1,5 +1,5 @@
 # palpate_mtm_control_core: stiffness control with gravity compensation (eq. 13) + safety. No DDS.
-palpate_add_core_library(palpate_mtm_control_core SOURCES src/stiffness_controller.cpp
+palpate_add_core_library(palpate_mtm_control_core SOURCES src/stiffness_controller.cpp src/haptic_input.cpp
   PUBLIC_LIBS palpate_robot_model)
 palpate_add_unit_test(mtm_control.unit test_mtm_control SOURCES test/test_stiffness_controller.cpp
   LIBS palpate_mtm_control_core COUNT_ALLOCATIONS)

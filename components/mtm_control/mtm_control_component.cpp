@@ -1,19 +1,11 @@
 // palpate::MtmControl — stiffness control with gravity compensation for the MTM, one command
 // per arm state sample (the loop is clocked by the arm).
 //
-//   input   measured_js  /MTMR/measured_js       sensor_msgs/JointState       (profile "loop"), callback
-//   input   contact      /palpate/contact        palpate_msgs/ContactState    (profile "loop"), latest value
-//   output  servo_jf     /MTMR/servo_jf          sensor_msgs/JointState efforts (profile "command_reliable")
-//   output  servo_cf     /MTMR/body/servo_cf     geometry_msgs/WrenchStamped (mode servo_cf: a real dVRK
-//                                                that compensates gravity itself)
-//   output  use_gravity_compensation /MTMR/use_gravity_compensation std_msgs/Bool (mode servo_cf, once)
-//   output  haptic_wrench /palpate/haptic_wrench geometry_msgs/WrenchStamped: the bounded haptic
-//                                                force F_M in MTMR_base, each cycle (monitoring; profile "loop")
-//   rate    event-driven: one output per measured_js, on the receive thread; allocation-free
-//   params  urdf, gravity_file, arm, mode (servo_jf | servo_cf), K [N/m] ×3, B [N·s/m] ×3,
-//           first_three_joints, max_force [N], max_force_rate [N/s], max_torque [N·m] ×n,
-//           input_deadline_s [s], fade_s [s], fixture (none | plane), plane_point [m] ×3,
-//           plane_normal ×3, R_MS (row-major 3×3: PSM base in MTM base)
+// Ports and parameters: `palpate_container --describe palpate::MtmControl` (printed from the
+// declarations below). Event-driven: one command per measured_js sample, on the receive
+// thread, allocation-free: servo_jf (joint efforts with gravity compensation) or, in mode
+// servo_cf, body/servo_cf (the wrench F_H in the handle frame, for a real dVRK that compensates
+// gravity itself); haptic_wrench is the bounded haptic force F_M in MTMR_base, for monitors.
 //
 // The output carries the stamp of the arm sample it was computed from. The status latency
 // is the whole haptic loop: from the MTM sample a contact was computed from (its stamp has
@@ -21,8 +13,10 @@
 // contacts (fixture mode) it is this component's own sample-to-command time.
 #include <palpate/component.hpp>
 #include <palpate/gravity_id.hpp>
+#include <palpate/haptic_input.hpp>
 #include <palpate/latency_window.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/pose_msgs.hpp>
 #include <palpate/stamp.hpp>
 #include <palpate/stiffness_controller.hpp>
 
@@ -40,9 +34,8 @@ class MtmControl : public Component {
   using WrenchStamped = geometry_msgs::msg::dds_::WrenchStamped_;
 
   void on_configure() override {
-    const std::string src = PALPATE_SOURCE_DIR;
-    const std::string urdf = params().declare_string("urdf", src + "/config/mtm.urdf", "URDF of the arm");
-    const std::string gravity_file = params().declare_string("gravity_file", src + "/config/mtm_gravity.yaml",
+    const std::string urdf = params().declare_path("urdf", "config/mtm.urdf", "URDF of the arm");
+    const std::string gravity_file = params().declare_path("gravity_file", "config/mtm_gravity.yaml",
                                                              "identified gravity parameters (palpate_virtual_wall writes one)");
     const std::string arm = params().declare_string("arm", "MTMR", "CRTK namespace of the arm");
     mode_ = params().declare_string("mode", "servo_jf", "servo_jf: joint efforts incl. gravity; servo_cf: wrench only",
@@ -61,7 +54,7 @@ class MtmControl : public Component {
                                                         {"none", "plane"});
     const auto p0 = params().declare_list("plane_point", {0, -0.385, 0}, "m", -2, 2, "a point of the plane, in M");
     const auto nrm = params().declare_list("plane_normal", {0, 1, 0}, "", -1, 1, "normal to the free side, in M");
-    const auto R = params().declare_list("R_MS", {1, 0, 0, 0, 1, 0, 0, 0, 1}, "", -1, 1, "rotation of S in M, row-major");
+    cp.R_MS = params().declare_rotation("R_MS", Eigen::Matrix3d::Identity(), "rotation of S in M");
 
     model_ = std::make_unique<robot::Model>(robot::Model::from_urdf_file(urdf, arm + "_base", arm + "_tool"));
     const int n = model_->dof();
@@ -70,9 +63,6 @@ class MtmControl : public Component {
     const auto tmax = params().declare_list("max_torque", torque_limits, "N·m", 0, 10,
                                             "per-joint torque limit (default: 90 % of the URDF limits)");
     cp.max_torque = Eigen::Map<const Eigen::VectorXd>(tmax.data(), n);
-    cp.R_MS << R[0], R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8];
-    if ((cp.R_MS * cp.R_MS.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 || cp.R_MS.determinant() < 0)
-      throw ParameterError(context().name + ": R_MS is not a rotation matrix");
     cp.gravity_compensation = mode_ == "servo_jf";
     Eigen::VectorXd pi = model_->gravity_parameters();
     if (cp.gravity_compensation) pi = gravity_id::read_parameters(gravity_file, *model_);
@@ -141,27 +131,23 @@ class MtmControl : public Component {
       qd_(i) = js.velocity()[i];
     }
     const int64_t stamp_ns = to_ns(js.header().stamp());
-    double dt = last_stamp_ns_ > 0 ? (stamp_ns - last_stamp_ns_) * 1e-9 : 0.001;
-    if (!(dt > 0 && dt < 0.1)) dt = 0.001;  // a repeated or wild stamp: assume the nominal period
+    const double dt = control::sample_period_s(stamp_ns, last_stamp_ns_, 0.001);
     last_stamp_ns_ = stamp_ns;
     const Eigen::VectorXd* tau;
     int64_t contact_stamp_ns = 0;
     if (use_fixture_) {
       tau = &controller_->update_fixture(q_, qd_, wall_, dt);
     } else {
-      control::HapticInput in;
       const dds::Latest<ContactState> c = contact_sub_->latest();
+      control::ContactReading reading;
       if (c.sample) {
         const auto& m = *c.sample;
-        in.in_contact = m.in_contact();
-        in.deflection_S = Eigen::Vector3d(m.deflection().x(), m.deflection().y(), m.deflection().z());
-        in.velocity_S = Eigen::Vector3d(m.velocity().x(), m.velocity().y(), m.velocity().z());
-        contact_stamp_ns = to_ns(m.header().stamp());
-        in.age_s = (dds::now_ns() - contact_stamp_ns) * 1e-9;
-      } else {
-        in.age_s = 1e9;  // never heard of a contact: no haptic force
+        reading.in_contact = m.in_contact();
+        reading.deflection_S = get_xyz(m.deflection());
+        reading.velocity_S = get_xyz(m.velocity());
+        reading.stamp_ns = contact_stamp_ns = to_ns(m.header().stamp());
       }
-      tau = &controller_->update(q_, qd_, in, dt);
+      tau = &controller_->update(q_, qd_, control::haptic_input(c.sample ? &reading : nullptr, dds::now_ns()), dt);
     }
     if (jf_pub_) {
       cmd_.header().stamp() = js.header().stamp();

@@ -1,18 +1,12 @@
 // palpate::MtmSim — the simulated MTM (and, optionally, the operator's hand on it).
 //
-//   input   servo_jf     /MTMR/servo_jf      sensor_msgs/JointState  efforts (N·m)   (profile "command_reliable")
-//   input   servo_jp     /MTMR/servo_jp      sensor_msgs/JointState  positions (rad), run by the dVRK's joint PD
-//   output  measured_js  /MTMR/measured_js   sensor_msgs/JointState  q, q̇, applied effort  (profile "loop")
-//   output  measured_cp  /MTMR/measured_cp   geometry_msgs/PoseStamped  X_MH, frame MTMR_base (profile "loop")
-//   rate    rate_hz (default 1000 Hz) from the update thread; each update advances the plant
-//           by one period (RK4 at step_s) with the latest command held (zero-order hold)
-//   params  urdf, rate_hz [Hz], step_s [s], command_timeout_s [s], q_start [rad],
-//           unmodeled_effects, scenario (operator YAML), trace_file (CSV of the handle)
-//
-// Watchdog: if no command newer than command_timeout_s arrived, the applied effort is zero
-// (a real arm's power amplifiers would do the same); a servo_jp target is held until a newer
-// command replaces it. Commands of the wrong size or with non-finite values are dropped and
+// Ports and parameters: `palpate_container --describe palpate::MtmSim` (printed from the
+// declarations below). rate_hz (default 1000 Hz) on the update thread: each update advances
+// the plant by one period (RK4 at step_s) with the latest command held (zero-order hold) and
+// publishes measured_js (q, q̇, applied effort) and measured_cp (X_MH in MTMR_base).
+// Which command applies, and the watchdog, is sim::CommandArbiter; rejected commands are
 // counted in the status' last_error.
+#include <palpate/command_arbiter.hpp>
 #include <palpate/component.hpp>
 #include <palpate/mtm_plant.hpp>
 #include <palpate/msgs.hpp>
@@ -33,15 +27,14 @@ class MtmSim : public Component {
   using PoseStamped = geometry_msgs::msg::dds_::PoseStamped_;
 
   void on_configure() override {
-    const std::string urdf = params().declare_string("urdf", std::string(PALPATE_SOURCE_DIR) + "/config/mtm.urdf",
-                                                     "URDF of the arm");
+    const std::string urdf = params().declare_path("urdf", "config/mtm.urdf", "URDF of the arm");
     const std::string arm = params().declare_string("arm", "MTMR", "CRTK namespace of the arm (MTMR, MTML)");
     rate_hz_ = params().declare("rate_hz", 1000, "Hz", 50, 5000, "state publication and plant update rate");
     const double step_s = params().declare("step_s", 0.0005, "s", 1e-5, 0.01, "RK4 integration step");
-    timeout_s_ = params().declare("command_timeout_s", 0.05, "s", 0.001, 10, "zero effort if commands stop for this long");
+    const double timeout_s = params().declare("command_timeout_s", 0.05, "s", 0.001, 10, "zero effort if commands stop for this long");
     const std::vector<double> q0 = params().declare_list("q_start", {0, 0, 0.2, 0, 0, 0, 0}, "rad", -10, 10, "initial joint positions");
     const bool unmodeled = params().declare_bool("unmodeled_effects", true, "wrist spring and cable residuals on");
-    const std::string scenario = params().declare_string("scenario", "", "operator scenario YAML; empty: no hand");
+    const std::string scenario = params().declare_path("scenario", "", "operator scenario YAML; empty: no hand");
     trace_file_ = params().declare_string("trace_file", "", "write t, handle position to this CSV at deactivate");
     const double trace_s = params().declare("trace_capacity_s", 60, "s", 1, 3600, "trace length kept");
     start_on_command_ = params().declare_bool("start_on_command", false,
@@ -55,17 +48,14 @@ class MtmSim : public Component {
     pp.unmodeled_effects = unmodeled;
     pp.step_s = step_s;
     if (!scenario.empty()) {
-      // A relative scenario path is relative to the repository (like the graph files' paths).
-      const std::string file = scenario[0] == '/' ? scenario : std::string(PALPATE_SOURCE_DIR) + "/" + scenario;
-      hand_ = std::make_unique<sim::OperatorHand>(sim::OperatorHand::from_yaml_file(file));
+      hand_ = std::make_unique<sim::OperatorHand>(sim::OperatorHand::from_yaml_file(scenario));
       pp.hand_mass = hand_->mass;
     }
     plant_ = std::make_unique<sim::MtmPlant>(*model_, pp);
-    servo_ = sim::JointServo::dvrk_mtm();
+    arbiter_ = std::make_unique<sim::CommandArbiter>(n, timeout_s, sim::JointServo::dvrk_mtm());
     tau_ = Eigen::VectorXd::Zero(n);
     grip_ = Eigen::VectorXd::Zero(n);
     tau_total_ = Eigen::VectorXd::Zero(n);
-    target_ = Eigen::VectorXd::Zero(n);
     if (!trace_file_.empty()) trace_.reserve(static_cast<size_t>(trace_s * rate_hz_) * 4);
 
     set_update_rate(rate_hz_);
@@ -87,20 +77,14 @@ class MtmSim : public Component {
     // The newest valid command decides: efforts, or a position target for the joint PD.
     const dds::Latest<JointState> jf = jf_sub_->latest();
     const dds::Latest<JointState> jp = jp_sub_->latest();
-    if (jf.fresh) accept(*jf.sample, jf.info, true);
-    if (jp.fresh) accept(*jp.sample, jp.info, false);
-    if (start_on_command_ && mode_ == Mode::none) {
+    if (jf.fresh) arbiter_->accept_effort(jf.sample->effort().data(), jf.sample->effort().size(), jf.info.reception_steady_ns);
+    if (jp.fresh)
+      arbiter_->accept_position(jp.sample->position().data(), jp.sample->position().size(), jp.info.reception_steady_ns);
+    if (start_on_command_ && !arbiter_->started()) {
       publish_state();
       return;
     }
-    const bool timed_out = (dds::steady_ns() - command_steady_ns_) * 1e-9 > timeout_s_;
-    if (mode_ == Mode::effort && !timed_out) {
-      // tau_ holds the last accepted effort
-    } else if (mode_ == Mode::position) {
-      tau_ = servo_.torque(target_, plant_->q(), plant_->qd());
-    } else {
-      tau_.setZero();
-    }
+    tau_ = arbiter_->effort(dds::steady_ns(), plant_->q(), plant_->qd());
     Eigen::Vector3d F = Eigen::Vector3d::Zero();
     if (hand_) {
       const Eigen::Vector3d p = plant_->handle_pose().translation();
@@ -128,7 +112,7 @@ class MtmSim : public Component {
     const Eigen::Isometry3d& X_MH = plant_->handle_pose();
     to_msg(X_MH, cp_.pose());
     cp_pub_->publish(cp_);
-    const bool running = !(start_on_command_ && mode_ == Mode::none);
+    const bool running = !(start_on_command_ && !arbiter_->started());
     if (running && !trace_file_.empty() && trace_.size() + 4 <= trace_.capacity()) {
       trace_.push_back(plant_->time_s());
       trace_.push_back(X_MH.translation().x());
@@ -148,42 +132,21 @@ class MtmSim : public Component {
   }
 
   void add_figures(ComponentFigures& f) override {
-    if (rejected_ > 0) f.last_error = "rejected " + std::to_string(rejected_) + " malformed command(s)";
+    if (arbiter_ && arbiter_->rejected() > 0)
+      f.last_error = "rejected " + std::to_string(arbiter_->rejected()) + " malformed command(s)";
     if (plant_ && plant_->diverged_steps() > 0)
       f.last_error += (f.last_error.empty() ? "" : "; ") + std::to_string(plant_->diverged_steps()) +
                       " diverged integration step(s) undone";
   }
 
  private:
-  enum class Mode { none, effort, position };
-
-  void accept(const JointState& cmd, const dds::SampleInfo& info, bool effort) {
-    const auto& v = effort ? cmd.effort() : cmd.position();
-    const int n = model_->dof();
-    if (static_cast<int>(v.size()) != n) {
-      ++rejected_;
-      return;
-    }
-    for (int i = 0; i < n; ++i)
-      if (!std::isfinite(v[i])) {
-        ++rejected_;
-        return;
-      }
-    for (int i = 0; i < n; ++i) (effort ? tau_ : target_)(i) = v[i];
-    mode_ = effort ? Mode::effort : Mode::position;
-    command_steady_ns_ = info.reception_steady_ns;
-  }
-
   std::unique_ptr<robot::Model> model_;
   std::unique_ptr<sim::MtmPlant> plant_;
   std::unique_ptr<sim::OperatorHand> hand_;
-  sim::JointServo servo_;
-  Eigen::VectorXd q_start_, tau_, tau_total_, grip_, target_;
-  double rate_hz_ = 1000, timeout_s_ = 0.05;
+  std::unique_ptr<sim::CommandArbiter> arbiter_;
+  Eigen::VectorXd q_start_, tau_, tau_total_, grip_;
+  double rate_hz_ = 1000;
   bool start_on_command_ = false;
-  Mode mode_ = Mode::none;
-  int64_t command_steady_ns_ = 0;
-  uint64_t rejected_ = 0;
   std::string trace_file_;
   std::vector<double> trace_;
   JointState js_;

@@ -35,8 +35,7 @@ class PsmSim : public Component {
   using OperatingState = crtk_msgs::msg::dds_::OperatingState_;
 
   void on_configure() override {
-    const std::string urdf = params().declare_string("urdf", std::string(PALPATE_SOURCE_DIR) + "/config/psm.urdf",
-                                                     "URDF of the arm");
+    const std::string urdf = params().declare_path("urdf", "config/psm.urdf", "URDF of the arm");
     const std::string arm = params().declare_string("arm", "PSM1", "CRTK namespace of the arm");
     rate_hz_ = params().declare("rate_hz", 1000, "Hz", 50, 5000, "state publication and servo rate");
     const auto q0 = params().declare_list("q_start", {0, 0, 0.12, 0, 0, 0}, "rad or m", -5, 5, "initial joints");

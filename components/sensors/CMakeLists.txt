@@ -11,15 +11,14 @@ target_include_directories(test_sensors PRIVATE ${PROJECT_SOURCE_DIR}/components
 palpate_add_component(sensors SOURCES depth_camera_component.cpp cloud_player_component.cpp LIBS palpate_sensors_core)
 
 add_executable(palpate_record_clouds tools/record_clouds.cpp)
-target_compile_definitions(palpate_record_clouds PRIVATE PALPATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(palpate_record_clouds PRIVATE palpate_sensors_core)
+target_link_libraries(palpate_record_clouds PRIVATE palpate_sensors_core palpate_base)
 install(TARGETS palpate_record_clouds RUNTIME DESTINATION bin)
 
 # The player's default recording, rendered at build time (deterministic, seeded): the
 # default scene seen from above for one 4 s breath of ±1.5 mm at 10 Hz, no random dropouts
 # (so the sensed mesh keeps its topology from frame to frame and collision refits its BVH).
-set(PALPATE_RECORDINGS_DIR ${CMAKE_INSTALL_PREFIX}/share/palpate/recordings)
-set(breathing_dir ${CMAKE_CURRENT_BINARY_DIR}/recordings/organ_breathing)
+# Rendered into the build tree's data directory (found like the installed one).
+set(breathing_dir ${PALPATE_BUILD_DATA_DIR}/recordings/organ_breathing)
 add_custom_command(OUTPUT ${breathing_dir}/cloud_0039.pcd
   COMMAND palpate_record_clouds --out ${breathing_dir} --frames 40 --rate_hz 10 --breathe_m 0.0015 --period_s 4
           --xyz 0 0 -0.02 --dropout 0
@@ -27,4 +26,3 @@ add_custom_command(OUTPUT ${breathing_dir}/cloud_0039.pcd
   COMMENT "rendering the recording organ_breathing" VERBATIM)
 add_custom_target(palpate_recordings ALL DEPENDS ${breathing_dir}/cloud_0039.pcd)
 install(DIRECTORY ${breathing_dir} DESTINATION share/palpate/recordings)
-target_compile_definitions(palpate_component_sensors PRIVATE PALPATE_RECORDINGS_DIR="${PALPATE_RECORDINGS_DIR}")

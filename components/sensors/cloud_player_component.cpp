@@ -28,15 +28,14 @@ class CloudPlayer : public Component {
   using PointCloud2 = sensor_msgs::msg::dds_::PointCloud2_;
 
   void on_configure() override {
-    const std::string files = params().declare_string(
-        "files", PALPATE_RECORDINGS_DIR "/organ_breathing", "a .pcd/.ply file or a directory of them");
+    const std::string files = params().declare_path(
+        "files", "recordings/organ_breathing", "a .pcd/.ply file or a directory of them");
     const double rate = params().declare("rate_hz", 10, "Hz", 0.1, 120, "clouds per second");
     loop_ = params().declare_bool("loop", true, "start again after the last file");
     const std::string frame = params().declare_string("frame_id", "camera", "the clouds' frame");
     if (files.empty()) throw ParameterError(context().name + ": files: no recording given");
-    const std::string root = PALPATE_SOURCE_DIR;
     try {
-      for (const std::string& f : sensors::list_cloud_files(files[0] == '/' ? files : root + "/" + files)) {
+      for (const std::string& f : sensors::list_cloud_files(files)) {
         const sensors::RecordedCloud r = sensors::load_cloud_file(f);
         PointCloud2 m;
         m.header().frame_id(frame);

@@ -10,6 +10,7 @@
 //   params  scene (file, relative to the repository), width, height, fx, fy, cx, cy [px],
 //           xyz [m], rpy [rad] (camera pose X_SC in the scene frame), noise, sigma0_m,
 //           sigma2_per_m, cos_grazing, dropout, seed, frame_id
+#include <palpate/base/data_path.hpp>
 #include <palpate/component.hpp>
 #include <palpate/depth_camera.hpp>
 #include <palpate/msgs.hpp>
@@ -29,7 +30,7 @@ class DepthCameraSim : public Component {
   using PointCloud2 = sensor_msgs::msg::dds_::PointCloud2_;
 
   void on_configure() override {
-    const std::string scene = params().declare_string("scene", "config/scenes/default.yaml", "scene file the camera sees");
+    const std::string scene = params().declare_path("scene", "config/scenes/default.yaml", "scene file the camera sees");
     const double rate = params().declare("rate_hz", 30, "Hz", 0.5, 120, "frame rate");
     sensors::CameraModel m;
     m.width = params().declare_int("width", 640, "px", 8, 4096, "image width");
@@ -48,9 +49,8 @@ class DepthCameraSim : public Component {
     const auto rpy = params().declare_list("rpy", {M_PI, 0, 0}, "rad", -7, 7, "camera orientation (default: looking down −z)");
     const std::string frame = params().declare_string("frame_id", "camera", "the cloud's frame");
     X_SC_ = collision::pose_from_xyz_rpy(Eigen::Vector3d(xyz[0], xyz[1], xyz[2]), Eigen::Vector3d(rpy[0], rpy[1], rpy[2]));
-    const std::string root = PALPATE_SOURCE_DIR;
     try {
-      const auto parts = collision::load_scene_file(scene[0] == '/' ? scene : root + "/" + scene, root);
+      const auto parts = collision::load_scene_file(scene, data_dir());
       camera_ = std::make_unique<sensors::DepthCamera>(collision::merge(parts), m, static_cast<uint32_t>(seed));
     } catch (const std::exception& e) {
       throw ParameterError(context().name + ": scene: " + e.what());

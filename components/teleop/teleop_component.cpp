@@ -1,15 +1,8 @@
 // palpate::Teleop — the MTM → PSM mapping of the dVRK, one PSM command per MTM pose.
 //
-//   input   mtm_cp   /MTMR/measured_cp     geometry_msgs/PoseStamped X_MH (profile "loop"), callback
-//   input   psm_cp   /PSM1/measured_cp     geometry_msgs/PoseStamped X_ST (profile "loop"), latest value
-//   input   clutch   /footpedals/clutch    sensor_msgs/Joy, buttons[0] = 1 pressed (profile "command_reliable")
-//   output  servo_cp /PSM1/servo_cp        geometry_msgs/PoseStamped X_ST command (profile "command_reliable")
-//   rate    event-driven: one command per MTM pose, on the receive thread; the command
-//           carries the MTM sample's stamp
-//   params  scale [-] (0.2), R_SM (row-major 3×3, MTM base in PSM base), follow_orientation
-//
-// Following starts when both poses are known and the clutch is released; pressing the
-// clutch stops it (the PSM holds); releasing re-anchors at the current poses (no jump).
+// Ports and parameters: `palpate_container --describe palpate::Teleop` (printed from the
+// declarations below). Event-driven: one X_ST command per MTM pose X_MH, on the receive
+// thread, carrying the MTM sample's stamp. The clutch/engage decision is teleop::Teleop::step.
 #include <palpate/component.hpp>
 #include <palpate/msgs.hpp>
 #include <palpate/pose_msgs.hpp>
@@ -30,10 +23,7 @@ class TeleopComponent : public Component {
   void on_configure() override {
     teleop::TeleopParams p;
     p.scale = params().declare("scale", 0.2, "", 0.01, 2, "PSM motion per MTM motion");
-    const auto R = params().declare_list("R_SM", {1, 0, 0, 0, 1, 0, 0, 0, 1}, "", -1, 1, "MTM base in PSM base, row-major");
-    p.R_SM << R[0], R[1], R[2], R[3], R[4], R[5], R[6], R[7], R[8];
-    if ((p.R_SM * p.R_SM.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 || p.R_SM.determinant() < 0)
-      throw ParameterError(context().name + ": R_SM is not a rotation matrix");
+    p.R_SM = params().declare_rotation("R_SM", Eigen::Matrix3d::Identity(), "MTM base in PSM base");
     p.follow_orientation = params().declare_bool("follow_orientation", true, "the tool follows the handle's orientation");
     const std::string mtm = params().declare_string("mtm", "MTMR", "CRTK namespace of the master");
     const std::string psm = params().declare_string("psm", "PSM1", "CRTK namespace of the slave");
@@ -59,18 +49,15 @@ class TeleopComponent : public Component {
       return;
     }
     const dds::Latest<Joy> clutch = clutch_sub_->latest();
-    const bool pressed = clutch.sample && !clutch.sample->buttons().empty() && clutch.sample->buttons()[0] == 1;
-    if (pressed) {
-      teleop_->disengage();
-      return;
-    }
-    if (!teleop_->following()) {
+    const bool pressed = clutch.sample && teleop::pedal_pressed(clutch.sample->buttons());
+    const Eigen::Isometry3d* X_ST = nullptr;
+    if (!pressed && !teleop_->following()) {
       const dds::Latest<PoseStamped> psm = psm_sub_->latest();
-      if (!psm.sample || !from_msg(psm.sample->pose(), X_ST_)) return;  // wait for the PSM
-      teleop_->engage(X_MH_, X_ST_);
+      if (psm.sample && from_msg(psm.sample->pose(), X_ST_)) X_ST = &X_ST_;
     }
+    if (teleop_->step(X_MH_, pressed, X_ST) != teleop::Step::command) return;
     cmd_.header().stamp() = m.header().stamp();
-    to_msg(teleop_->command(X_MH_), cmd_.pose());  // X_ST command
+    to_msg(teleop_->last_command(), cmd_.pose());  // X_ST command
     out_->publish(cmd_);
     commands_.fetch_add(1, std::memory_order_relaxed);
   }

@@ -3,6 +3,7 @@
 // ports remapped (so tests never cross topics).
 #pragma once
 
+#include <palpate/base/data_path.hpp>
 #include <palpate/component.hpp>
 
 #include <map>
@@ -22,7 +23,7 @@ inline std::shared_ptr<dds::Participant> participant(int domain_id) {
 }
 
 inline std::shared_ptr<dds::QosConfig> repo_qos() {
-  return std::make_shared<dds::QosConfig>(dds::QosConfig::load_file(std::string(PALPATE_SOURCE_DIR) + "/config/qos.yaml"));
+  return std::make_shared<dds::QosConfig>(dds::QosConfig::load_file(palpate::data_dir() + "/config/qos.yaml"));
 }
 
 inline ComponentContext context(std::shared_ptr<dds::Participant> p, const std::string& type, const std::string& params,

@@ -1,5 +1,6 @@
 // mtm_sim and mtm_control as components over loopback DDS: the watchdog, malformed commands,
 // and the controller's output contract (one command per arm sample, carrying its stamp).
+#include <palpate/base/data_path.hpp>
 #include <palpate/component.hpp>
 #include <palpate/gravity_id.hpp>
 #include <palpate/msgs.hpp>
@@ -117,9 +118,9 @@ TEST(MtmControlComponent, OneCommandPerSampleWithItsStampAndGravity) {
   got = commands;
   EXPECT_EQ(got.size(), 5u) << "one command per valid sample";
   // The command carries the sample's stamp and, outside any contact, is gravity compensation.
-  const robot::Model model = robot::Model::from_urdf_file(std::string(PALPATE_SOURCE_DIR) + "/config/mtm.urdf", "MTMR_base", "MTMR_tool");
+  const robot::Model model = robot::Model::from_urdf_file(palpate::data_dir() + "/config/mtm.urdf", "MTMR_base", "MTMR_tool");
   robot::Data data(model);
-  const Eigen::VectorXd pi = gravity_id::read_parameters(std::string(PALPATE_SOURCE_DIR) + "/config/mtm_gravity.yaml", model);
+  const Eigen::VectorXd pi = gravity_id::read_parameters(palpate::data_dir() + "/config/mtm_gravity.yaml", model);
   const Eigen::VectorXd g = gravity_id::predict(model, data, pi, Eigen::Map<const Eigen::VectorXd>(q.data(), 7));
   for (size_t k = 0; k < got.size(); ++k) {
     EXPECT_EQ(got[k].header().stamp().nanosec(), 1000000u * (k + 1));

@@ -1,3 +1,4 @@
+#include <palpate/base/data_path.hpp>
 #include <palpate/dds/participant.hpp>
 
 #include <gtest/gtest.h>
@@ -16,7 +17,7 @@ std::string error_of(const std::string& yaml) {
 }  // namespace
 
 TEST(Qos, ShippedFileParsesWithRequiredProfiles) {
-  const QosConfig q = QosConfig::load_file(std::string(PALPATE_SOURCE_DIR) + "/config/qos.yaml");
+  const QosConfig q = QosConfig::load_file(palpate::data_dir() + "/config/qos.yaml");
   const QosProfile& loop = q.profile("loop");
   EXPECT_EQ(loop.reliability, Reliability::best_effort);
   EXPECT_EQ(loop.depth, 1);

@@ -12,6 +12,7 @@
 // 2. Runs the wall with K = 400 N/m and B ∈ {0, 5, 10} N·s/m and prints Table 1 beside the
 //    paper's, 3. writes DIR/virtual_wall.csv and, with tools/plot_virtual_wall.py,
 //    DIR/virtual_wall.png (Figure 13).
+#include <palpate/base/data_path.hpp>
 #include <palpate/gravity_id.hpp>
 #include <palpate/virtual_wall.hpp>
 
@@ -81,7 +82,7 @@ std::vector<experiments::WallMetrics> run_realtime(const robot::Model& model, co
         << "          max_force: " << setup.controller.max_force << "\n          max_force_rate: "
         << setup.controller.max_force_rate << "\n          gravity_file: " << gravity_file << "\n";
     }
-    const std::string cmd = std::string(PALPATE_SOURCE_DIR) + "/bringup/launch " + graph + " --container " + container +
+    const std::string cmd = palpate::data_dir() + "/bringup/launch " + graph + " --container " + container +
                             " --duration " + std::to_string(setup.duration_s + 2.0) + " > " + dir + "/launch.log 2>&1";
     if (std::system(cmd.c_str()) != 0) throw std::runtime_error("the real-time graph failed, see " + dir + "/launch.log");
     experiments::WallTrace tr;
@@ -111,7 +112,7 @@ constexpr double kTolResponse_s = 0.1, kTolOffshoot_pct = 2.0, kTolSteady_m = 0.
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string out = std::string(PALPATE_SOURCE_DIR) + "/docs/experiments";
+  std::string out = "docs/experiments";  // relative to the working directory
   std::string gravity_file;
   double rate_hz = 500;
   bool realtime = false, check = false;
@@ -141,7 +142,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    const robot::Model model = robot::Model::from_urdf_file(std::string(PALPATE_SOURCE_DIR) + "/config/mtm.urdf",
+    const robot::Model model = robot::Model::from_urdf_file(palpate::data_dir() + "/config/mtm.urdf",
                                                             "MTMR_base", "MTMR_tool");
     auto setup = experiments::WallSetup::paper_defaults(model);
     setup.rate_hz = rate_hz;
@@ -202,7 +203,7 @@ int main(int argc, char** argv) {
       csv << traces[0].t_s[i] << "," << traces[0].y_m[i] << "," << traces[1].y_m[i] << "," << traces[2].y_m[i] << ","
           << setup.wall_y << "\n";
     csv.close();
-    const std::string plot = "/usr/bin/python3 " + std::string(PALPATE_SOURCE_DIR) + "/tools/plot_virtual_wall.py " +
+    const std::string plot = "/usr/bin/python3 " + palpate::data_dir() + "/tools/plot_virtual_wall.py " +
                              out + "/virtual_wall.csv " + out + "/virtual_wall.png";
     if (std::system(plot.c_str()) != 0) std::fprintf(stderr, "plotting failed (is python3-matplotlib installed?)\n");
     else std::printf("\nwrote %s/virtual_wall.csv and %s/virtual_wall.png\n", out.c_str(), out.c_str());

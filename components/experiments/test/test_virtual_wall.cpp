@@ -1,4 +1,5 @@
 // The physics of the virtual wall (paper section 4, Table 1), in the lock-step simulation.
+#include <palpate/base/data_path.hpp>
 #include <palpate/virtual_wall.hpp>
 
 #include <gtest/gtest.h>
@@ -7,7 +8,7 @@ using namespace palpate;
 
 namespace {
 robot::Model mtm() {
-  return robot::Model::from_urdf_file(std::string(PALPATE_SOURCE_DIR) + "/config/mtm.urdf", "MTMR_base", "MTMR_tool");
+  return robot::Model::from_urdf_file(palpate::data_dir() + "/config/mtm.urdf", "MTMR_base", "MTMR_tool");
 }
 }  // namespace
 

@@ -1,5 +1,9 @@
 #include <palpate/parameters.hpp>
 
+#include <palpate/base/data_path.hpp>
+
+#include <Eigen/LU>
+
 #include <cmath>
 #include <sstream>
 
@@ -82,7 +86,7 @@ bool Parameters::declare_bool(const std::string& name, bool def, const std::stri
 std::string Parameters::declare_string(const std::string& name, const std::string& def,
                                        const std::string& description,
                                        const std::vector<std::string>& choices) {
-  specs_.push_back({name, "string", "", description, def, 0, 0});
+  specs_.push_back({name, "string", "", description, def, 0, 0, choices});
   YAML::Node n = node(name);
   std::string v = def;
   if (n) {
@@ -125,6 +129,35 @@ std::vector<double> Parameters::declare_list(const std::string& name, const std:
     v.push_back(x);
   }
   return v;
+}
+
+Eigen::Vector3d Parameters::declare_vector3(const std::string& name, const Eigen::Vector3d& def,
+                                            const std::string& unit, double min, double max,
+                                            const std::string& description) {
+  const auto v = declare_list(name, {def.x(), def.y(), def.z()}, unit, min, max, description);
+  return {v[0], v[1], v[2]};
+}
+
+Eigen::Matrix3d Parameters::declare_rotation(const std::string& name, const Eigen::Matrix3d& def,
+                                             const std::string& description) {
+  std::vector<double> d(9);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) d[3 * r + c] = def(r, c);
+  const auto v = declare_list(name, d, "", -1, 1, description + " (row-major 3x3 rotation)");
+  Eigen::Matrix3d R;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) R(r, c) = v[3 * r + c];
+  const double off = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (off > 1e-6) fail(name, "is not a rotation matrix (RᵀR differs from I by " + num(off) + ")");
+  if (R.determinant() < 0) fail(name, "is a reflection (det = -1), not a rotation");
+  return R;
+}
+
+std::string Parameters::declare_path(const std::string& name, const std::string& def,
+                                     const std::string& description) {
+  const std::string v = declare_string(name, def, description + " (relative: working directory, else the data directory)");
+  specs_.back().type = "path";
+  return v.empty() ? v : resolve_data_path(v);
 }
 
 void Parameters::check_all_used() const {

@@ -1,5 +1,7 @@
 #include <palpate/parameters.hpp>
 
+#include <palpate/base/data_path.hpp>
+
 #include <gtest/gtest.h>
 
 using palpate::ParameterError;
@@ -67,4 +69,41 @@ TEST(Parameters, ChoicesAndListSize) {
 
 TEST(Parameters, NonMappingRejected) {
   EXPECT_THROW(Parameters(YAML::Load("[1, 2]"), "T"), ParameterError);
+}
+
+TEST(Parameters, Vector3) {
+  Parameters p = from("{p: [0.1, -0.2, 0.3], bad: [1, 2]}");
+  const Eigen::Vector3d v = p.declare_vector3("p", Eigen::Vector3d::Zero(), "m", -1, 1, "point");
+  EXPECT_EQ(v, Eigen::Vector3d(0.1, -0.2, 0.3));
+  EXPECT_NE(error_of([&] { p.declare_vector3("bad", Eigen::Vector3d::Zero(), "m", -1, 1, "x"); }).find("expected 3 numbers"),
+            std::string::npos);
+}
+
+TEST(Parameters, RotationCheckedOrthonormal) {
+  // 90° about z, row-major: x → y.
+  Parameters p = from("{R_MS: [0, -1, 0, 1, 0, 0, 0, 0, 1], skew: [1, 0.1, 0, 0, 1, 0, 0, 0, 1], "
+                      "mirror: [-1, 0, 0, 0, 1, 0, 0, 0, 1]}");
+  const Eigen::Matrix3d R = p.declare_rotation("R_MS", Eigen::Matrix3d::Identity(), "S in M");
+  EXPECT_NEAR((R * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(), 0, 1e-12);
+  const std::string skew = error_of([&] { p.declare_rotation("skew", Eigen::Matrix3d::Identity(), "x"); });
+  EXPECT_NE(skew.find("'skew': is not a rotation matrix"), std::string::npos) << skew;
+  const std::string mirror = error_of([&] { p.declare_rotation("mirror", Eigen::Matrix3d::Identity(), "x"); });
+  EXPECT_NE(mirror.find("reflection"), std::string::npos) << mirror;
+  EXPECT_EQ(p.declare_rotation("default", Eigen::Matrix3d::Identity(), "x"), Eigen::Matrix3d::Identity());
+}
+
+TEST(Parameters, PathResolvesAgainstDataDirectory) {
+  Parameters p = from("{urdf: config/mtm.urdf, abs: /etc/hostname, none: ''}");
+  // Not in the working directory (ctest runs in the build tree): the installed data.
+  const std::string urdf = p.declare_path("urdf", "x", "URDF");
+  EXPECT_EQ(urdf, palpate::data_dir() + "/config/mtm.urdf");
+  EXPECT_EQ(p.declare_path("abs", "x", "a"), "/etc/hostname");
+  EXPECT_EQ(p.declare_path("none", "x", "n"), "");
+  EXPECT_EQ(p.specs()[0].type, "path");
+}
+
+TEST(Parameters, ChoicesAreInTheSpec) {
+  Parameters p = from("{}");
+  p.declare_string("strategy", "proxy", "s", {"nearest", "proxy"});
+  EXPECT_EQ(p.specs()[0].choices, (std::vector<std::string>{"nearest", "proxy"}));
 }

@@ -1,5 +1,6 @@
 // Identification against known plants: exact recovery without unmodeled effects, an honest
 // non-zero prediction error with them, and the calibration procedure on the simulated MTM.
+#include <palpate/base/data_path.hpp>
 #include <palpate/gravity_id.hpp>
 #include <palpate/mtm_plant.hpp>
 
@@ -12,7 +13,7 @@ using Eigen::VectorXd;
 
 namespace {
 robot::Model mtm() {
-  return robot::Model::from_urdf_file(std::string(PALPATE_SOURCE_DIR) + "/config/mtm.urdf", "MTMR_base", "MTMR_tool");
+  return robot::Model::from_urdf_file(palpate::data_dir() + "/config/mtm.urdf", "MTMR_base", "MTMR_tool");
 }
 
 std::vector<gravity_id::Sample> exact_samples(const robot::Model& m, const std::vector<VectorXd>& qs) {

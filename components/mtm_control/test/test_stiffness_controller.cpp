@@ -1,4 +1,6 @@
 // The controller law and each safety mechanism, triggered one by one.
+#include <palpate/base/data_path.hpp>
+#include <palpate/haptic_input.hpp>
 #include <palpate/stiffness_controller.hpp>
 
 #include "alloc_counter.hpp"
@@ -11,7 +13,7 @@ using Eigen::VectorXd;
 
 namespace {
 robot::Model mtm() {
-  return robot::Model::from_urdf_file(std::string(PALPATE_SOURCE_DIR) + "/config/mtm.urdf", "MTMR_base", "MTMR_tool");
+  return robot::Model::from_urdf_file(palpate::data_dir() + "/config/mtm.urdf", "MTMR_base", "MTMR_tool");
 }
 VectorXd q0() {
   VectorXd q(7);
@@ -173,4 +175,43 @@ TEST_F(Fixture, UpdateDoesNotAllocate) {
     c.update(q, qd, in, 0.001);
   }
   EXPECT_EQ(counter.count(), 0u);
+}
+
+TEST_F(Fixture, NoContactHeardYetIsStaleNotMalformed) {
+  // Before the first ContactState: zero haptic force, gravity kept, counted as stale input
+  // (not as a rejected non-finite one).
+  control::StiffnessController c(model, model.gravity_parameters(), params);
+  const control::HapticInput none = control::haptic_input(nullptr, 123456789);
+  EXPECT_FALSE(none.in_contact);
+  EXPECT_GT(none.age_s, params.input_deadline_s);
+  c.update(q0(), qd, none, 0.001);
+  EXPECT_EQ(c.force_M().norm(), 0.0);
+  EXPECT_LT((c.torque() - gravity()).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_EQ(c.status().stale_input, 1u);
+  EXPECT_EQ(c.status().rejected_non_finite, 0u);
+}
+
+TEST_F(Fixture, ContactReadingAgeIsFromItsStamp) {
+  control::ContactReading r;
+  r.in_contact = true;
+  r.deflection_S = Vector3d(0, 0.004, 0);
+  r.velocity_S = Vector3d(0, -0.01, 0);
+  r.stamp_ns = 1'000'000'000;
+  const control::HapticInput in = control::haptic_input(&r, 1'007'000'000);
+  EXPECT_TRUE(in.in_contact);
+  EXPECT_NEAR(in.age_s, 0.007, 1e-12);
+  EXPECT_EQ(in.deflection_S, r.deflection_S);
+  EXPECT_EQ(in.velocity_S, r.velocity_S);
+  // Fresh and 4 mm deep at K = 400 N/m: 1.6 N through the controller.
+  control::StiffnessController c(model, model.gravity_parameters(), params);
+  c.update(q0(), qd, in, 0.001);
+  EXPECT_NEAR(c.force_M().norm(), 1.6, 1e-9);
+}
+
+TEST(SamplePeriod, FromStampsWithNominalFallbacks) {
+  EXPECT_DOUBLE_EQ(control::sample_period_s(5'000'000, 0, 0.001), 0.001);          // first sample
+  EXPECT_NEAR(control::sample_period_s(5'000'000, 3'000'000, 0.001), 0.002, 1e-15);  // 2 ms later
+  EXPECT_DOUBLE_EQ(control::sample_period_s(5'000'000, 5'000'000, 0.001), 0.001);  // repeated stamp
+  EXPECT_DOUBLE_EQ(control::sample_period_s(5'000'000, 6'000'000, 0.001), 0.001);  // backwards
+  EXPECT_DOUBLE_EQ(control::sample_period_s(300'000'000, 100'000'000, 0.001), 0.001);  // 0.2 s jump
 }

@@ -1,3 +1,4 @@
+#include <palpate/base/data_path.hpp>
 #include <palpate/mtm_plant.hpp>
 
 #include "alloc_counter.hpp"
@@ -11,7 +12,7 @@ using Eigen::VectorXd;
 
 namespace {
 robot::Model mtm() {
-  return robot::Model::from_urdf_file(std::string(PALPATE_SOURCE_DIR) + "/config/mtm.urdf", "MTMR_base", "MTMR_tool");
+  return robot::Model::from_urdf_file(palpate::data_dir() + "/config/mtm.urdf", "MTMR_base", "MTMR_tool");
 }
 VectorXd start() {
   VectorXd q(7);

@@ -1,3 +1,4 @@
+#include <palpate/base/data_path.hpp>
 #include <palpate/psm_arm.hpp>
 
 #include "alloc_counter.hpp"
@@ -11,7 +12,7 @@ using Eigen::VectorXd;
 
 namespace {
 robot::Model psm() {
-  return robot::Model::from_urdf_file(std::string(PALPATE_SOURCE_DIR) + "/config/psm.urdf", "PSM1_base", "PSM1_tool_tip");
+  return robot::Model::from_urdf_file(palpate::data_dir() + "/config/psm.urdf", "PSM1_base", "PSM1_tool_tip");
 }
 VectorXd home() {
   VectorXd q(6);

@@ -1,5 +1,6 @@
 // The robot model against independent computations: the DH tables evaluated by hand, finite
 // differences, recursive Newton–Euler, and the potential-energy regressor.
+#include <palpate/base/data_path.hpp>
 #include <palpate/robot_model.hpp>
 
 #include "alloc_counter.hpp"
@@ -16,7 +17,7 @@ using Eigen::VectorXd;
 
 namespace {
 const double kPi = M_PI;
-std::string config(const std::string& f) { return std::string(PALPATE_SOURCE_DIR) + "/config/" + f; }
+std::string config(const std::string& f) { return palpate::data_dir() + "/config/" + f; }
 
 Matrix4d rot_x(double t) {
   Matrix4d m = Matrix4d::Identity();

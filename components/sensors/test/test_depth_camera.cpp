@@ -2,6 +2,7 @@
 // sensing path — a mesh built by perception from the camera's cloud of the default scene
 // lies within a stated distance of the scene mesh (Hausdorff, both ways over the visible
 // region).
+#include <palpate/base/data_path.hpp>
 #include <palpate/depth_camera.hpp>
 #include <palpate/point_cloud.hpp>
 #include <palpate/scene_io.hpp>
@@ -90,7 +91,7 @@ TEST(DepthCamera, NoiseGrowsWithDepthAndGrazingSurfacesDropOut) {
 }
 
 TEST(DepthCamera, SensedMeshOfTheDefaultSceneIsWithinAMillimetreOfIt) {
-  const std::string root = PALPATE_SOURCE_DIR;
+  const std::string root = palpate::data_dir();
   const auto parts = collision::load_scene_file(root + "/config/scenes/default.yaml", root);
   const collision::TriangleMesh scene = collision::merge(parts);
   const collision::SceneModel model(scene);

@@ -7,6 +7,7 @@
 // usage: palpate_record_clouds --out DIR [--scene FILE] [--frames N] [--format pcd|ply]
 //          [--width W --height H --fx F --fy F] [--xyz X Y Z] [--rpy R P Y] [--noise 0|1]
 //          [--dropout P] [--rate_hz R] [--breathe_m A --period_s T] [--seed S]
+#include <palpate/base/data_path.hpp>
 #include <palpate/cloud_files.hpp>
 #include <palpate/depth_camera.hpp>
 #include <palpate/scene_io.hpp>
@@ -68,8 +69,7 @@ int main(int argc, char** argv) {
   }
   if (!center_set) m.cx = (m.width - 1) / 2.0, m.cy = (m.height - 1) / 2.0;
   try {
-    const std::string root = PALPATE_SOURCE_DIR;
-    const auto parts = collision::load_scene_file(scene[0] == '/' ? scene : root + "/" + scene, root);
+    const auto parts = collision::load_scene_file(palpate::resolve_data_path(scene), palpate::data_dir());
     sensors::DepthCamera camera(collision::merge(parts), m, static_cast<uint32_t>(seed));
     std::filesystem::create_directories(out);
     const Eigen::Isometry3d X_SC0 = collision::pose_from_xyz_rpy(xyz, rpy);

@@ -10,6 +10,19 @@ void Teleop::engage(const Eigen::Isometry3d& X_MH, const Eigen::Isometry3d& X_ST
   following_ = true;
 }
 
+Step Teleop::step(const Eigen::Isometry3d& X_MH, bool clutch_pressed, const Eigen::Isometry3d* X_ST) {
+  if (clutch_pressed) {
+    disengage();
+    return Step::clutched;
+  }
+  if (!following_) {
+    if (X_ST == nullptr) return Step::waiting_for_psm;
+    engage(X_MH, *X_ST);
+  }
+  command(X_MH);
+  return Step::command;
+}
+
 const Eigen::Isometry3d& Teleop::command(const Eigen::Isometry3d& X_MH) {
   if (!following_) return X_ST_cmd_;
   X_ST_cmd_.translation() = p_ST0_ + p_.scale * (p_.R_SM * (X_MH.translation() - p_MH0_));

@@ -52,3 +52,37 @@ TEST(Teleop, ClutchHoldsAndReanchorsWithoutAJump) {
   X_MH.translation().x() += 0.05;
   EXPECT_NEAR(t.command(X_MH).translation().x() - before.translation().x(), 0.01, 1e-12);
 }
+
+TEST(Teleop, StepDecidesClutchAndEngagement) {
+  Teleop t(TeleopParams{});
+  const Isometry3d X_MH0 = pose(Vector3d(0.0, -0.35, -0.05), 0.1, Vector3d(0, 0, 1));
+  const Isometry3d X_ST0 = pose(Vector3d(0.0, 0.0, -0.12), 0.2, Vector3d(1, 0, 0));
+  // No PSM pose yet: nothing is commanded, nothing engaged.
+  EXPECT_EQ(t.step(X_MH0, false, nullptr), Step::waiting_for_psm);
+  EXPECT_FALSE(t.following());
+  // The PSM pose arrives: engage there, the first command is the PSM's own pose (no jump).
+  EXPECT_EQ(t.step(X_MH0, false, &X_ST0), Step::command);
+  EXPECT_TRUE(t.following());
+  EXPECT_TRUE(t.last_command().isApprox(X_ST0, 1e-12));
+  // Following: the PSM pose is not needed any more.
+  Isometry3d X_MH = X_MH0;
+  X_MH.translation() += Vector3d(0.05, 0, 0);
+  EXPECT_EQ(t.step(X_MH, false, nullptr), Step::command);
+  EXPECT_NEAR(t.last_command().translation().x() - X_ST0.translation().x(), 0.01, 1e-12);
+  // Clutch pressed: no command, disengaged, whatever the poses.
+  X_MH.translation() += Vector3d(0.05, 0, 0);
+  EXPECT_EQ(t.step(X_MH, true, &X_ST0), Step::clutched);
+  EXPECT_FALSE(t.following());
+  // Released with the PSM where it held: re-anchored there, so the clutched 5 cm do not show.
+  const Isometry3d X_ST_held = pose(Vector3d(0.01, 0.0, -0.12), 0.2, Vector3d(1, 0, 0));
+  EXPECT_EQ(t.step(X_MH, false, &X_ST_held), Step::command);
+  EXPECT_TRUE(t.last_command().isApprox(X_ST_held, 1e-12));
+}
+
+TEST(Teleop, PedalPressedOnlyForButtonZeroOne) {
+  EXPECT_FALSE(pedal_pressed({}));
+  EXPECT_FALSE(pedal_pressed({0}));
+  EXPECT_TRUE(pedal_pressed({1}));
+  EXPECT_TRUE(pedal_pressed({1, 0}));
+  EXPECT_FALSE(pedal_pressed({2}));
+}

@@ -6,6 +6,7 @@
 // component and the key.
 #pragma once
 
+#include <Eigen/Core>
 #include <yaml-cpp/yaml.h>
 
 #include <set>
@@ -27,6 +28,7 @@ struct ParameterSpec {
   std::string description;
   std::string default_value;
   double min = 0, max = 0;  ///< bounds for numbers (inclusive)
+  std::vector<std::string> choices;  ///< allowed values of a string ("" list: any)
 };
 
 class Parameters {
@@ -46,6 +48,21 @@ class Parameters {
   std::vector<double> declare_list(const std::string& name, const std::vector<double>& default_value,
                                    const std::string& unit, double min, double max,
                                    const std::string& description);
+
+  /// The shapes components repeat:
+  /// a 3-vector (a point or direction, each element within [min, max]);
+  Eigen::Vector3d declare_vector3(const std::string& name, const Eigen::Vector3d& default_value,
+                                  const std::string& unit, double min, double max,
+                                  const std::string& description);
+  /// a rotation matrix, written row-major as 9 numbers, checked orthonormal with det +1
+  /// (to 1e-6) — the name should say its frames (R_MS: S in M);
+  Eigen::Matrix3d declare_rotation(const std::string& name, const Eigen::Matrix3d& default_value,
+                                   const std::string& description);
+  /// a file or directory path, resolved as palpate::resolve_data_path does (absolute as is;
+  /// relative against the working directory if it exists there, else the installed data
+  /// directory). "" stays "" (callers use it for "none"). Existence is the loader's to check.
+  std::string declare_path(const std::string& name, const std::string& default_value,
+                           const std::string& description);
 
   /// Throws if the values hold a key no declaration used (a misspelling, usually).
   void check_all_used() const;

@@ -11,12 +11,25 @@
 
 #include <Eigen/Geometry>
 
+#include <cstdint>
+#include <vector>
+
 namespace palpate::teleop {
 
 struct TeleopParams {
   double scale = 0.2;                                   ///< PSM motion per MTM motion
   Eigen::Matrix3d R_SM = Eigen::Matrix3d::Identity();   ///< registration, M in S
   bool follow_orientation = true;
+};
+
+/// A dVRK foot pedal (sensor_msgs/Joy): buttons[0] = 1 pressed; no buttons = released.
+inline bool pedal_pressed(const std::vector<int32_t>& buttons) { return !buttons.empty() && buttons[0] == 1; }
+
+/// What one MTM sample leads to.
+enum class Step {
+  command,          ///< following: command() holds the PSM command for this sample
+  clutched,         ///< the clutch is pressed: no command, the PSM holds
+  waiting_for_psm,  ///< not following and the PSM pose is not known yet: no command
 };
 
 class Teleop {
@@ -27,6 +40,10 @@ class Teleop {
   /// Clutch pressed: stop following; command() returns the last command.
   void disengage() { following_ = false; }
   bool following() const { return following_; }
+  /// The clutch/engage decision for one MTM sample: a pressed clutch disengages; when not
+  /// following, engage at X_MH and the PSM's pose `X_ST` (nullptr: not known yet → wait);
+  /// then the command for X_MH (last_command()). Allocation-free.
+  Step step(const Eigen::Isometry3d& X_MH, bool clutch_pressed, const Eigen::Isometry3d* X_ST);
   /// The PSM command for the current MTM pose.
   const Eigen::Isometry3d& command(const Eigen::Isometry3d& X_MH);
   const Eigen::Isometry3d& last_command() const { return X_ST_cmd_; }

@@ -1,0 +1,89 @@
+// The simulator's command arbitration and watchdog, without DDS.
+#include <palpate/command_arbiter.hpp>
+
+#include "alloc_counter.hpp"
+
+#include <gtest/gtest.h>
+
+#include <limits>
+
+using palpate::sim::CommandArbiter;
+using palpate::sim::JointServo;
+using Eigen::VectorXd;
+
+namespace {
+constexpr int64_t kMs = 1'000'000;
+JointServo servo3() { return JointServo{VectorXd::Constant(3, 10.0), VectorXd::Constant(3, 2.0)}; }
+const VectorXd kZero = VectorXd::Zero(3);
+}  // namespace
+
+TEST(CommandArbiter, NothingBeforeTheFirstCommand) {
+  CommandArbiter a(3, 0.05, servo3());
+  EXPECT_FALSE(a.started());
+  EXPECT_EQ(a.effort(0, kZero, kZero), kZero);
+}
+
+TEST(CommandArbiter, EffortsHeldUntilTheWatchdogZeroesThem) {
+  CommandArbiter a(3, 0.05, servo3());
+  const double tau[3] = {0.5, -0.25, 0.125};
+  ASSERT_TRUE(a.accept_effort(tau, 3, 100 * kMs));
+  EXPECT_EQ(a.mode(), CommandArbiter::Mode::effort);
+  EXPECT_EQ(a.effort(149 * kMs, kZero, kZero), Eigen::Vector3d(0.5, -0.25, 0.125));  // 49 ms old
+  EXPECT_EQ(a.effort(151 * kMs, kZero, kZero), kZero);                              // 51 ms old
+  // A new command revives it.
+  ASSERT_TRUE(a.accept_effort(tau, 3, 200 * kMs));
+  EXPECT_EQ(a.effort(201 * kMs, kZero, kZero)(0), 0.5);
+}
+
+TEST(CommandArbiter, PositionTargetIsTrackedByThePdAndHeldPastTheTimeout) {
+  CommandArbiter a(3, 0.05, servo3());
+  const double q_d[3] = {0.1, 0.2, 0.3};
+  ASSERT_TRUE(a.accept_position(q_d, 3, 0));
+  const VectorXd q = VectorXd::Constant(3, 0.1), qd = VectorXd::Constant(3, 0.5);
+  // τ = 10 (q_d − q) − 2 q̇, by hand.
+  const Eigen::Vector3d expected(10 * 0.0 - 1.0, 10 * 0.1 - 1.0, 10 * 0.2 - 1.0);
+  EXPECT_LT((a.effort(10 * kMs, q, qd) - expected).norm(), 1e-12);
+  EXPECT_LT((a.effort(10'000 * kMs, q, qd) - expected).norm(), 1e-12);  // held: no watchdog
+}
+
+TEST(CommandArbiter, NewestCommandDecides) {
+  CommandArbiter a(3, 0.05, servo3());
+  const double tau[3] = {1, 1, 1}, q_d[3] = {0, 0, 0};
+  a.accept_effort(tau, 3, 0);
+  a.accept_position(q_d, 3, 1 * kMs);
+  EXPECT_EQ(a.mode(), CommandArbiter::Mode::position);
+  EXPECT_EQ(a.effort(2 * kMs, kZero, kZero), kZero);
+  a.accept_effort(tau, 3, 3 * kMs);
+  EXPECT_EQ(a.effort(4 * kMs, kZero, kZero), VectorXd::Ones(3));
+}
+
+TEST(CommandArbiter, MalformedCommandsAreRejectedAndChangeNothing) {
+  CommandArbiter a(3, 0.05, servo3());
+  const double tau[3] = {0.5, 0.5, 0.5};
+  a.accept_effort(tau, 3, 0);
+  const double short_cmd[2] = {9, 9};
+  const double nan_cmd[3] = {9, std::numeric_limits<double>::quiet_NaN(), 9};
+  const double inf_cmd[3] = {9, 9, std::numeric_limits<double>::infinity()};
+  EXPECT_FALSE(a.accept_effort(short_cmd, 2, 1 * kMs));
+  EXPECT_FALSE(a.accept_effort(nan_cmd, 3, 1 * kMs));
+  EXPECT_FALSE(a.accept_position(inf_cmd, 3, 1 * kMs));
+  EXPECT_EQ(a.rejected(), 3u);
+  EXPECT_EQ(a.mode(), CommandArbiter::Mode::effort);
+  // The watchdog still counts from the last valid command (at 0), not the rejected ones.
+  EXPECT_EQ(a.effort(49 * kMs, kZero, kZero), VectorXd::Constant(3, 0.5));
+  EXPECT_EQ(a.effort(51 * kMs, kZero, kZero), kZero);
+}
+
+TEST(CommandArbiter, AcceptAndEffortDoNotAllocate) {
+  CommandArbiter a(3, 0.05, servo3());
+  const double v[3] = {0.1, 0.2, 0.3};
+  const VectorXd q = VectorXd::Constant(3, 0.1), qd = VectorXd::Zero(3);
+  palpate::test::CountAllocations counter;
+  for (int k = 0; k < 100; ++k) {
+    a.accept_effort(v, 3, k * kMs);
+    a.effort(k * kMs, q, qd);
+    a.accept_position(v, 3, k * kMs);
+    a.effort(k * kMs, q, qd);
+  }
+  EXPECT_EQ(counter.count(), 0u);
+}

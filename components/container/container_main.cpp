@@ -154,7 +154,7 @@ int run(const Options& o, palpate::ProcessSpec spec) {
       publish_status(status_pub, status, *c);
     }
   }
-  for (auto& c : components) c->deactivate();
+  for (auto& c : components) c->shutdown();  // deactivate (safe state), clean up, finalize
   components.clear();
   std::cerr << "palpate_container: stopped\n";
   return 0;

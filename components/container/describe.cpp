@@ -26,9 +26,11 @@ std::string ros_type_name(const std::string& dds_name) {
 namespace {
 
 nlohmann::json port_json(const std::string& port, const std::string& topic, const std::string& dds_type,
-                         bool output, const std::string& qos) {
-  return {{"port", port},   {"topic", topic}, {"type", dds_type}, {"ros_type", ros_type_name(dds_type)},
-          {"direction", output ? "out" : "in"}, {"qos", qos}};
+                         bool output, const std::string& qos, CallbackKind callback) {
+  nlohmann::json j{{"port", port}, {"topic", topic}, {"type", dds_type}, {"ros_type", ros_type_name(dds_type)},
+                   {"direction", output ? "out" : "in"}, {"qos", qos}};
+  if (!output) j["callback"] = to_string(callback);
+  return j;
 }
 
 std::string bounds(const ParameterSpec& p) {
@@ -58,7 +60,7 @@ nlohmann::json describe(const ProcessSpec& spec, const std::shared_ptr<dds::QosC
     nlohmann::json j{{"name", c.name}, {"type", c.type}, {"ports", nlohmann::json::array()},
                      {"parameters", nlohmann::json::array()}};
     for (const auto& p : component->ports())
-      j["ports"].push_back(port_json(p.name, p.topic, p.type_name, p.output, p.qos_profile));
+      j["ports"].push_back(port_json(p.name, p.topic, p.type_name, p.output, p.qos_profile, p.callback));
     for (const auto& p : component->parameters().specs())
       j["parameters"].push_back({{"name", p.name}, {"type", p.type}, {"unit", p.unit}, {"bounds", bounds(p)},
                                  {"default", p.default_value}, {"description", p.description}});
@@ -67,7 +69,7 @@ nlohmann::json describe(const ProcessSpec& spec, const std::shared_ptr<dds::QosC
   const auto& status = qos->for_topic(kStatusTopic, "default");
   out["container_ports"] = nlohmann::json::array(
       {port_json("status", kStatusTopic, dds::type_support<palpate_msgs::msg::dds_::ComponentStatus_>().dds_name,
-                 true, status.name)});
+                 true, status.name, CallbackKind::none)});
   return out;
 }
 
@@ -81,7 +83,8 @@ void print_description(const nlohmann::json& d, bool as_json, std::ostream& out)
     for (const auto& p : c["ports"])
       out << "    " << std::left << std::setw(12) << p["port"].get<std::string>() << std::setw(4)
           << p["direction"].get<std::string>() << std::setw(28) << p["topic"].get<std::string>() << std::setw(36)
-          << p["ros_type"].get<std::string>() << p["qos"].get<std::string>() << "\n";
+          << p["ros_type"].get<std::string>() << std::setw(18) << p["qos"].get<std::string>()
+          << (p.contains("callback") ? p["callback"].get<std::string>() : "") << "\n";
     out << "  parameters:\n";
     for (const auto& p : c["parameters"]) {
       out << "    " << std::left << std::setw(22) << p["name"].get<std::string>() << std::setw(9)

@@ -19,6 +19,15 @@ const char* to_string(LifecycleState s) {
   return "UNKNOWN";
 }
 
+const char* to_string(CallbackKind k) {
+  switch (k) {
+    case CallbackKind::none: return "latest value";
+    case CallbackKind::real_time: return "real-time callback";
+    case CallbackKind::may_allocate: return "callback, may allocate";
+  }
+  return "unknown";
+}
+
 Component::Component(const ComponentContext& context)
     : context_(context), parameters_(context.parameters, context.type + " '" + context.name + "'") {
   if (!context_.participant) throw std::invalid_argument(context.name + ": no participant");
@@ -51,7 +60,12 @@ void Component::configure() {
 void Component::activate() {
   if (state_ != LifecycleState::inactive)
     throw std::logic_error(context_.name + ": activate() in state " + to_string(state_));
-  on_activate();
+  try {
+    on_activate();
+  } catch (const std::exception& e) {
+    fail(std::string("activate: ") + e.what());
+    throw;
+  }
   state_ = LifecycleState::active;
   status_time_ns_ = dds::steady_ns();
   if (update_rate_hz_ > 0) {
@@ -60,12 +74,50 @@ void Component::activate() {
   }
 }
 
+void Component::stop_update_thread() {
+  running_ = false;
+  // fail() may run on the update thread itself: that thread ends when update() returns.
+  if (update_thread_.joinable() && update_thread_.get_id() != std::this_thread::get_id()) update_thread_.join();
+}
+
 void Component::deactivate() {
   if (state_ != LifecycleState::active) return;
-  running_ = false;
-  if (update_thread_.joinable()) update_thread_.join();
+  stop_update_thread();
   on_deactivate();
   state_ = LifecycleState::inactive;
+}
+
+void Component::cleanup() {
+  if (state_ != LifecycleState::inactive)
+    throw std::logic_error(context_.name + ": cleanup() in state " + to_string(state_));
+  on_cleanup();
+  ports_.clear();
+  parameters_ = Parameters(context_.parameters, context_.type + " '" + context_.name + "'");
+  update_rate_hz_ = 0;
+  state_ = LifecycleState::unconfigured;
+}
+
+void Component::shutdown() {
+  if (state_ == LifecycleState::finalized) return;
+  if (state_ == LifecycleState::active) deactivate();
+  if (state_ == LifecycleState::inactive) cleanup();
+  stop_update_thread();
+  on_shutdown();
+  state_ = LifecycleState::finalized;
+}
+
+void Component::fail(const std::string& reason) {
+  LifecycleState was;
+  {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    was = state_.load();
+    if (was == LifecycleState::finalized || was == LifecycleState::error) return;
+    error_reason_ = reason;
+    state_ = LifecycleState::error;  // callbacks that check for active stop from here
+  }
+  // Not under the mutex: the update thread may be failing at the same moment, and join waits for it.
+  stop_update_thread();
+  if (was != LifecycleState::unconfigured) on_error();
 }
 
 std::string Component::topic_for(const std::string& port, const std::string& default_topic) const {
@@ -93,7 +145,12 @@ void Component::run_updates() {
     if (period > period_max_ns_.load(std::memory_order_relaxed))
       period_max_ns_.store(period, std::memory_order_relaxed);
     if (period * 2 > period_ns * 3) deadline_misses_.fetch_add(1, std::memory_order_relaxed);
-    update((now - start_ns) * 1e-9, period * 1e-9);
+    try {
+      update((now - start_ns) * 1e-9, period * 1e-9);
+    } catch (const std::exception& e) {
+      fail(std::string("update: ") + e.what());
+      return;
+    }
     cycles_.fetch_add(1, std::memory_order_relaxed);
   }
 }
@@ -105,6 +162,11 @@ ComponentFigures Component::figures() {
   f.deadline_misses = deadline_misses_.load();
   f.period_max_s = period_max_ns_.exchange(0) * 1e-9;
   add_figures(f);  // event-driven components count their own cycles
+  {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    if (!error_reason_.empty())
+      f.last_error = "error: " + error_reason_ + (f.last_error.empty() ? "" : "; " + f.last_error);
+  }
   const int64_t now = dds::steady_ns();
   if (status_time_ns_ > 0 && now > status_time_ns_)
     f.rate_measured_hz = double(f.cycles - status_cycles_) / ((now - status_time_ns_) * 1e-9);

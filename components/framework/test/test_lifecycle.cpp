@@ -105,3 +105,97 @@ TEST(Registry, UnknownTypeNamesRegisteredOnes) {
     EXPECT_NE(std::string(e.what()).find("test::Probe"), std::string::npos) << e.what();
   }
 }
+
+namespace {
+// A component whose update throws on demand, and that records its safe-state calls.
+class Failing : public palpate::Component {
+ public:
+  explicit Failing(const palpate::ComponentContext& c) : Component(c) {}
+  std::atomic<bool> throw_now{false};
+  std::atomic<int> errors{0}, cleanups{0}, shutdowns{0}, configures{0};
+
+ protected:
+  void on_configure() override {
+    ++configures;
+    set_update_rate(200);
+    pub_ = make_publisher<std_msgs::msg::dds_::String_>("out", "/failing/out", "default");
+  }
+  void update(double, double) override {
+    if (throw_now) throw std::runtime_error("plant diverged");
+  }
+  void on_error() override { ++errors; }
+  void on_cleanup() override {
+    ++cleanups;
+    pub_.reset();
+  }
+  void on_shutdown() override { ++shutdowns; }
+
+ private:
+  std::unique_ptr<palpate::dds::Publisher<std_msgs::msg::dds_::String_>> pub_;
+};
+PALPATE_REGISTER_COMPONENT(Failing, "test::Failing")
+
+palpate::ComponentContext failing_context() {
+  auto c = context("{}");
+  c.type = "test::Failing";
+  c.name = "failing";
+  return c;
+}
+}  // namespace
+
+TEST(Lifecycle, AnExceptionInUpdateEntersErrorInTheSafeState) {
+  auto c = palpate::create_component(failing_context());
+  auto* f = dynamic_cast<Failing*>(c.get());
+  c->configure();
+  c->activate();
+  f->throw_now = true;
+  for (int i = 0; i < 200 && c->state() != palpate::LifecycleState::error; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_EQ(c->state(), palpate::LifecycleState::error);
+  EXPECT_EQ(f->errors.load(), 1);
+  EXPECT_NE(c->figures().last_error.find("error: update: plant diverged"), std::string::npos) << c->figures().last_error;
+  // A second failure changes nothing; deactivate/activate are refused in error.
+  c->fail("again");
+  EXPECT_EQ(f->errors.load(), 1);
+  EXPECT_THROW(c->activate(), std::logic_error);
+  c->shutdown();
+  EXPECT_EQ(c->state(), palpate::LifecycleState::finalized);
+}
+
+TEST(Lifecycle, FailFromOutsideStopsUpdatesAndCallsOnError) {
+  auto c = palpate::create_component(context("{rate_hz: 200}"));
+  auto* probe = dynamic_cast<Probe*>(c.get());
+  c->configure();
+  c->activate();
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  c->fail("watchdog: contact stream lost");
+  EXPECT_EQ(c->state(), palpate::LifecycleState::error);
+  // The default safe state is what deactivate does.
+  EXPECT_EQ(probe->deactivated, 1);
+  const int n = probe->updates.load();
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_EQ(probe->updates.load(), n) << "update() ran after fail()";
+}
+
+TEST(Lifecycle, CleanupAllowsAFreshConfigureAndShutdownFinalizes) {
+  auto c = palpate::create_component(failing_context());
+  auto* f = dynamic_cast<Failing*>(c.get());
+  c->configure();
+  ASSERT_EQ(c->ports().size(), 1u);
+  c->activate();
+  EXPECT_THROW(c->cleanup(), std::logic_error) << "cleanup is only from inactive";
+  c->deactivate();
+  c->cleanup();
+  EXPECT_EQ(c->state(), palpate::LifecycleState::unconfigured);
+  EXPECT_EQ(f->cleanups.load(), 1);
+  EXPECT_TRUE(c->ports().empty());
+  c->configure();  // parameters are read again, ports declared again
+  EXPECT_EQ(f->configures.load(), 2);
+  EXPECT_EQ(c->ports().size(), 1u);
+  c->activate();
+  c->shutdown();  // active → deactivate → cleanup → finalized
+  EXPECT_EQ(c->state(), palpate::LifecycleState::finalized);
+  EXPECT_EQ(f->cleanups.load(), 2);
+  EXPECT_EQ(f->shutdowns.load(), 1);
+  EXPECT_EQ(f->errors.load(), 0);
+}

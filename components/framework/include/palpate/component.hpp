@@ -2,17 +2,26 @@
 //
 // Every component has the same constructor, `explicit X(const ComponentContext&)`, and is
 // registered by one line, PALPATE_REGISTER_COMPONENT(X, "palpate::X"). The container (or a
-// test) drives its lifecycle:
+// test) drives its lifecycle (the states and transitions of ROS 2's managed nodes):
 //
-//   configure()  read and validate parameters, create ports, allocate. May throw.
-//   activate()   seed state; from here on, update() and the port callbacks must not allocate.
+//   configure()   unconfigured → inactive: read and validate parameters, create ports,
+//                 allocate, build models. No worker thread starts here. May throw.
+//   activate()    inactive → active: seed state, start worker threads; from here on update()
+//                 and the real-time port callbacks must not allocate.
 //   update(t, period)  at `update_rate_hz` if the component sets one (its own thread).
-//   deactivate() stop the update thread, go to a safe state.
+//   deactivate()  active → inactive: stop the update and worker threads, go to a safe state.
+//   cleanup()     inactive → unconfigured: release what configure made; configure may run again.
+//   shutdown()    any → finalized: deactivate and clean up as needed; nothing runs after it.
+//   fail(reason)  any → error: stop the update thread and put the component in its safe state
+//                 (on_error; a controller commands zero haptic force); the reason is reported
+//                 in the status. Exceptions from activate() and update() end here too.
 //
 // Ports (publishers and subscriptions) are declared through make_publisher/make_subscription
-// so the graph can be printed from them; their QoS comes from the QoS file by topic, else
-// from the profile the port names. The component owns the returned endpoint and must keep
-// it for its lifetime (the port's status() reads it).
+// so the graph can be printed from them (`palpate_container --describe TYPE`); their QoS
+// comes from the QoS file by topic, else from the profile the port names. Each subscription
+// states whether its callback is real-time (must not allocate: the loop ports) or may
+// allocate (whole meshes and clouds). The component owns the returned endpoint and must keep
+// it while configured (the port's status() reads it).
 #pragma once
 
 #include <palpate/dds/participant.hpp>
@@ -21,6 +30,7 @@
 #include <atomic>
 #include <functional>
 #include <map>
+#include <mutex>
 #include <memory>
 #include <string>
 #include <thread>
@@ -41,12 +51,21 @@ struct ComponentContext {
 enum class LifecycleState { unconfigured, inactive, active, finalized, error };
 const char* to_string(LifecycleState state);
 
+/// What a subscription's callback may do (see the lifecycle above).
+enum class CallbackKind {
+  none,          ///< no callback: the component reads the latest value
+  real_time,     ///< runs on the loop: no allocation, no lock a non-real-time thread holds
+  may_allocate,  ///< copies whole meshes or clouds for a worker thread
+};
+const char* to_string(CallbackKind kind);
+
 struct PortInfo {
   std::string name;
   std::string topic;
   std::string type_name;
   bool output = false;
   std::string qos_profile;
+  CallbackKind callback = CallbackKind::none;  ///< subscriptions only
   std::function<dds::EndpointStatus()> status;  ///< matched, incompatible QoS, deadline misses
 };
 
@@ -72,6 +91,10 @@ class Component {
   void configure();
   void activate();
   void deactivate();
+  void cleanup();
+  void shutdown();
+  /// Any state but finalized → error, in the component's safe state. Thread-safe; idempotent.
+  void fail(const std::string& reason);
   LifecycleState state() const { return state_.load(); }
   const ComponentContext& context() const { return context_; }
   const std::vector<PortInfo>& ports() const { return ports_; }
@@ -85,6 +108,11 @@ class Component {
   /// Runs on the component's update thread; `period_s` is the measured period.
   virtual void update(double t_s, double period_s) {}
   virtual void on_deactivate() {}
+  /// Release what on_configure made (ports, models, buffers); the base forgets the ports.
+  virtual void on_cleanup() {}
+  virtual void on_shutdown() {}
+  /// The safe state after a failure. Default: what deactivate does (on_deactivate).
+  virtual void on_error() { on_deactivate(); }
   /// Extra figures (latency, errors) a component adds to its status.
   virtual void add_figures(ComponentFigures& figures) {}
 
@@ -103,7 +131,7 @@ class Component {
     const dds::QosProfile& qos = context_.qos->for_topic(topic, qos_profile);
     auto pub = std::make_unique<dds::Publisher<T>>(*context_.participant, topic, qos);
     const dds::Publisher<T>* raw = pub.get();
-    ports_.push_back({port, topic, dds::type_support<T>().dds_name, true, qos.name,
+    ports_.push_back({port, topic, dds::type_support<T>().dds_name, true, qos.name, CallbackKind::none,
                       [raw] { return raw->status(); }});
     return pub;
   }
@@ -111,19 +139,20 @@ class Component {
   template <class T>
   std::unique_ptr<dds::Subscription<T>> make_subscription(
       const std::string& port, const std::string& default_topic, const std::string& qos_profile,
-      typename dds::Subscription<T>::Callback callback = {}) {
+      typename dds::Subscription<T>::Callback callback = {}, CallbackKind kind = CallbackKind::real_time) {
     const std::string topic = topic_for(port, default_topic);
     const dds::QosProfile& qos = context_.qos->for_topic(topic, qos_profile);
     auto sub = std::make_unique<dds::Subscription<T>>(*context_.participant, topic, qos,
                                                       std::move(callback));
     const dds::Subscription<T>* raw = sub.get();
     ports_.push_back({port, topic, dds::type_support<T>().dds_name, false, qos.name,
-                      [raw] { return raw->status(); }});
+                      callback ? kind : CallbackKind::none, [raw] { return raw->status(); }});
     return sub;
   }
 
  private:
   void run_updates();
+  void stop_update_thread();
 
   ComponentContext context_;
   Parameters parameters_;
@@ -132,6 +161,8 @@ class Component {
   double update_rate_hz_ = 0;
   std::thread update_thread_;
   std::atomic<bool> running_{false};
+  std::mutex error_mutex_;  // fail() may come from the update thread or the container
+  std::string error_reason_;
   // Update-loop statistics, written by the update thread only.
   std::atomic<uint64_t> cycles_{0};
   std::atomic<uint64_t> deadline_misses_{0};

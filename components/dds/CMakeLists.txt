@@ -3,6 +3,7 @@ add_library(palpate_dds SHARED
   src/participant.cpp
   src/qos.cpp
   src/fastdds_backend.cpp
+  src/fastdds_qos.cpp
   src/cyclone_backend.cpp
   src/cyclone_sertype.cpp)
 target_include_directories(palpate_dds PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -11,8 +11,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastrtps/utils/IPLocator.h>
+#include <palpate/dds/fastdds_qos.hpp>
 
 #include <atomic>
 
@@ -54,15 +53,10 @@ struct RawFastRelay::Impl : fdds::DataReaderListener {
 RawFastRelay::RawFastRelay(int domain, const std::string& a, const std::string& b) : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.b_listener.self = &m;
-  fdds::DomainParticipantQos q = fdds::PARTICIPANT_QOS_DEFAULT;
-  q.transport().use_builtin_transports = false;
-  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
-  udp->interfaceWhiteList.push_back("127.0.0.1");
-  q.transport().user_transports.push_back(udp);
-  eprosima::fastrtps::rtps::Locator_t peer;
-  eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
-  q.wire_protocol().builtin.initialPeersList.push_back(peer);
-  m.p = fdds::DomainParticipantFactory::get_instance()->create_participant(domain, q);
+  // Configured exactly like palpate's Fast DDS participants, so the comparison is fair.
+  palpate::dds::ParticipantOptions o;
+  o.name = "raw_fastdds_relay";
+  m.p = fdds::DomainParticipantFactory::get_instance()->create_participant(domain, palpate::dds::fastdds_participant_qos(o));
   m.type.register_type(m.p);
   fdds::Topic* ta = m.p->create_topic(a, m.type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
   fdds::Topic* tb = m.p->create_topic(b, m.type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);

@@ -24,8 +24,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastrtps/utils/IPLocator.h>
+#include <palpate/dds/fastdds_qos.hpp>
 
 #include "raw_cyclone.h"
 
@@ -125,16 +124,10 @@ class PalpatePong {
 
 /// A raw Fast DDS participant configured like palpate's loopback transport.
 fdds::DomainParticipant* raw_fast_participant(int domain) {
-  fdds::DomainParticipantQos q = fdds::PARTICIPANT_QOS_DEFAULT;
-  q.transport().use_builtin_transports = false;
-  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
-  udp->interfaceWhiteList.push_back("127.0.0.1");
-  udp->maxInitialPeersRange = 32;
-  q.transport().user_transports.push_back(udp);
-  eprosima::fastrtps::rtps::Locator_t peer;
-  eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
-  q.wire_protocol().builtin.initialPeersList.push_back(peer);
-  return fdds::DomainParticipantFactory::get_instance()->create_participant(domain, q);
+  palpate::dds::ParticipantOptions o;
+  o.name = "raw_fastdds";
+  return fdds::DomainParticipantFactory::get_instance()->create_participant(domain,
+                                                                           palpate::dds::fastdds_participant_qos(o));
 }
 
 class RawFastEndpoint : public fdds::DataReaderListener {

@@ -14,9 +14,7 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TopicDataType.hpp>
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
-#include <fastrtps/utils/IPLocator.h>
+#include <palpate/dds/fastdds_qos.hpp>
 
 #include <cmath>
 #include <map>
@@ -188,38 +186,10 @@ class FastReader : public ReaderImpl, public fdds::DataReaderListener {
   std::function<void()> release;
 };
 
-// Socket receive buffers: Fast DDS leaves them at the OS default (208 kB here), less than one
-// 160 × 120 point cloud (230 kB) arriving as ~170 fragments from a Cyclone writer, so a busy
-// receive thread lost most clouds' fragments — perception meshed 4 of the camera's 10 frames
-// a second. The kernel caps the request at net.core.rmem_max (4 MB here).
-constexpr uint32_t kSocketBufferBytes = 4u << 20;
-
 class FastParticipant : public Participant, public fdds::DomainParticipantListener {
  public:
   explicit FastParticipant(const ParticipantOptions& o) : Participant(o) {
-    fdds::DomainParticipantQos pqos = fdds::PARTICIPANT_QOS_DEFAULT;
-    pqos.name(o.name);
-    if (o.transport == Transport::loopback) {
-      pqos.transport().use_builtin_transports = false;
-      auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
-      udp->interfaceWhiteList.push_back("127.0.0.1");
-      udp->receiveBufferSize = kSocketBufferBytes;
-      udp->maxInitialPeersRange = static_cast<uint32_t>(o.max_participants_per_domain);
-      pqos.transport().user_transports.push_back(udp);
-      frtps::rtps::Locator_t peer;
-      frtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
-      pqos.wire_protocol().builtin.initialPeersList.push_back(peer);
-    }
-    if (o.transport == Transport::network) {
-      // UDP on every interface; shared memory only if asked for (no /dev/shm segments else).
-      pqos.transport().use_builtin_transports = false;
-      auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
-      udp->receiveBufferSize = kSocketBufferBytes;
-      pqos.transport().user_transports.push_back(udp);
-    }
-    if (o.shared_memory)
-      pqos.transport().user_transports.push_back(
-          std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
+    const fdds::DomainParticipantQos pqos = fastdds_participant_qos(o);
     participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(
         o.domain_id, pqos, this, fdds::StatusMask::none());
     if (!participant_) throw DdsError("Fast DDS: cannot create a participant on domain " +

@@ -37,7 +37,7 @@ std::string num(double v) {
 
 double Parameters::declare(const std::string& name, double def, const std::string& unit,
                            double min, double max, const std::string& description) {
-  specs_.push_back({name, "double", unit, description, num(def), min, max});
+  specs_.push_back({name, "double", unit, description, num(def), min, max, {}});
   YAML::Node n = node(name);
   double v = def;
   if (n) {
@@ -56,7 +56,7 @@ double Parameters::declare(const std::string& name, double def, const std::strin
 
 int Parameters::declare_int(const std::string& name, int def, const std::string& unit, int min,
                             int max, const std::string& description) {
-  specs_.push_back({name, "int", unit, description, std::to_string(def), double(min), double(max)});
+  specs_.push_back({name, "int", unit, description, std::to_string(def), double(min), double(max), {}});
   YAML::Node n = node(name);
   int v = def;
   if (n) {
@@ -73,7 +73,7 @@ int Parameters::declare_int(const std::string& name, int def, const std::string&
 }
 
 bool Parameters::declare_bool(const std::string& name, bool def, const std::string& description) {
-  specs_.push_back({name, "bool", "", description, def ? "true" : "false", 0, 1});
+  specs_.push_back({name, "bool", "", description, def ? "true" : "false", 0, 1, {}});
   YAML::Node n = node(name);
   if (!n) return def;
   try {
@@ -110,7 +110,7 @@ std::vector<double> Parameters::declare_list(const std::string& name, const std:
                                              const std::string& description) {
   std::string d;
   for (double x : def) d += (d.empty() ? "" : ", ") + num(x);
-  specs_.push_back({name, "double[]", unit, description, "[" + d + "]", min, max});
+  specs_.push_back({name, "double[]", unit, description, "[" + d + "]", min, max, {}});
   YAML::Node n = node(name);
   if (!n) return def;
   if (!n.IsSequence()) fail(name, "expected a list of " + std::to_string(def.size()) + " numbers");

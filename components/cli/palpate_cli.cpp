@@ -4,9 +4,11 @@
 //   palpate topic info TOPIC        endpoints of a topic: kind, vendor, QoS
 //   palpate topic echo TOPIC [-n N] decoded samples of a known type, as YAML
 //   palpate topic hz TOPIC          rate and period jitter, once a second
-// Options: --backend fastdds|cyclonedds  --domain N  --wait S (discovery time)  --duration S
+// `palpate --help` (and `palpate topic echo --help`) list every option with its default.
 #include <palpate/dds/generic.hpp>
 #include <palpate/msgs.hpp>
+
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -28,39 +30,12 @@ std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop = true; }
 
 struct Args {
-  std::vector<std::string> positional;
-  std::string backend;
+  std::string command, topic, backend;
   int domain = -1;
   double wait_s = 1.5;
   double duration_s = 0;
   long count = 0;
 };
-
-[[noreturn]] void usage(const std::string& what) {
-  std::cerr << "palpate: " << what << "\n"
-            << "usage: palpate topic list|info TOPIC|echo TOPIC [-n N]|hz TOPIC  "
-               "[--backend B] [--domain N] [--wait S] [--duration S]\n";
-  std::exit(2);
-}
-
-Args parse(int argc, char** argv) {
-  Args a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string k = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) usage(k + " needs a value");
-      return argv[++i];
-    };
-    if (k == "--backend") a.backend = value();
-    else if (k == "--domain") a.domain = std::atoi(value().c_str());
-    else if (k == "--wait") a.wait_s = std::atof(value().c_str());
-    else if (k == "--duration") a.duration_s = std::atof(value().c_str());
-    else if (k == "-n" || k == "--count") a.count = std::atol(value().c_str());
-    else if (!k.empty() && k[0] == '-') usage("unknown option " + k);
-    else a.positional.push_back(k);
-  }
-  return a;
-}
 
 void sleep_s(double s) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(s);
@@ -208,25 +183,47 @@ int topic_hz(dds::Participant& p, const Args& a, const std::string& topic) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Args a = parse(argc, argv);
+  Args a;
+  CLI::App app{"palpate: inspect a running graph over DDS, on either vendor (in the spirit of `ros2 topic`)"};
+  app.option_defaults()->always_capture_default();  // --help shows every default
+  app.require_subcommand(1);
+  app.fallthrough();
+  app.add_option("--backend", a.backend, "DDS vendor: fastdds | cyclonedds (default: $PALPATE_DDS_BACKEND, else fastdds)");
+  app.add_option("--domain", a.domain, "DDS domain id (default: $PALPATE_DOMAIN_ID, else 0)")->check(CLI::Range(0, 232));
+  app.add_option("--wait", a.wait_s, "discovery time before answering, s")->check(CLI::NonNegativeNumber);
+  app.add_option("--duration", a.duration_s, "stop echo/hz after this many seconds (0: until Ctrl-C)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("-n,--count", a.count, "echo: stop after this many samples (0: no limit)")->check(CLI::NonNegativeNumber);
+  CLI::App* topic = app.add_subcommand("topic", "topics of the graph");
+  topic->require_subcommand(1);
+  topic->fallthrough();
+  topic->add_subcommand("list", "topics with type names and endpoint counts")->fallthrough();
+  for (const auto& [name, help] : std::vector<std::pair<std::string, std::string>>{
+           {"info", "endpoints of a topic: kind, vendor, QoS"},
+           {"echo", "decoded samples of a known type, as YAML"},
+           {"hz", "rate and period jitter, once a second"}}) {
+    CLI::App* sub = topic->add_subcommand(name, help);
+    sub->fallthrough();
+    sub->add_option("TOPIC", a.topic, "ROS topic name, e.g. /MTMR/measured_js")->required();
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  for (CLI::App* sub : topic->get_subcommands()) a.command = sub->get_name();
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  if (a.positional.empty()) usage("missing command");
   try {
     dds::ParticipantOptions o = dds::options_from_env();
     if (!a.backend.empty()) o.backend = dds::parse_backend(a.backend);
     if (a.domain >= 0) o.domain_id = a.domain;
     o.name = "palpate_cli";
-    const auto& pos = a.positional;
-    if (pos[0] != "topic") usage("unknown command '" + pos[0] + "'");
-    if (pos.size() < 2) usage("topic needs a subcommand");
     auto p = dds::Participant::create(o);
-    if (pos[1] == "list") return topic_list(*p, a);
-    if (pos.size() < 3) usage("topic " + pos[1] + " needs a TOPIC");
-    if (pos[1] == "info") return topic_info(*p, a, pos[2]);
-    if (pos[1] == "echo") return topic_echo(*p, a, pos[2]);
-    if (pos[1] == "hz") return topic_hz(*p, a, pos[2]);
-    usage("unknown topic subcommand '" + pos[1] + "'");
+    if (a.command == "list") return topic_list(*p, a);
+    if (a.command == "info") return topic_info(*p, a, a.topic);
+    if (a.command == "echo") return topic_echo(*p, a, a.topic);
+    return topic_hz(*p, a, a.topic);
   } catch (const std::exception& e) {
     std::cerr << "palpate: error: " << e.what() << "\n";
     return 2;

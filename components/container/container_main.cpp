@@ -167,6 +167,7 @@ int main(int argc, char** argv) {
   apply_process_settings();
   Options o;
   CLI::App app{"palpate_container: runs palpate components in one process, sharing one DDS participant"};
+  app.option_defaults()->always_capture_default();  // --help shows every default
   app.add_option("--spec", o.spec, "resolved process description (YAML) from bringup/launch");
   app.add_option("--component", o.component, "run one component of this registered type alone");
   app.add_option("--name", o.name, "instance name for --component (default: the type without namespace)");

@@ -1,11 +1,16 @@
-# palpate_collision_core: SPR vs scene mesh with FCL, contact strategies, scene files, the
-# live scene the loop queries while meshes arrive. No DDS.
+# The geometry library the collision core, perception and the sensors share (kept beside
+# collision; components/CMakeLists.txt may list it on its own instead).
+add_subdirectory(${PROJECT_SOURCE_DIR}/components/geometry ${PROJECT_BINARY_DIR}/components/geometry)
+
+# palpate_collision_core: SPR vs scene mesh with FCL, the contact strategies, the live scene
+# the loop queries while meshes arrive. No DDS.
 find_package(fcl REQUIRED)
-find_package(assimp REQUIRED)
-palpate_add_core_library(palpate_collision_core SOURCES src/spr_collision.cpp src/scene_io.cpp src/live_scene.cpp
-  PUBLIC_LIBS Eigen3::Eigen PRIVATE_LIBS fcl assimp::assimp yaml-cpp)
+palpate_add_core_library(palpate_collision_core
+  SOURCES src/scene_model.cpp src/obb_fitter.cpp src/query_data.cpp src/spr_query.cpp src/proxy_strategy.cpp
+          src/paper_strategies.cpp src/live_scene.cpp
+  PUBLIC_LIBS palpate_geometry Eigen3::Eigen PRIVATE_LIBS fcl)
 palpate_add_unit_test(collision.unit test_collision
-  SOURCES test/test_spr_collision.cpp test/test_scene_io.cpp test/test_live_scene.cpp
+  SOURCES test/test_spr_collision.cpp test/test_triangle_geometry.cpp test/test_live_scene.cpp
   LIBS palpate_collision_core COUNT_ALLOCATIONS TIMEOUT 300)
 
 palpate_add_component(collision SOURCES collision_component.cpp LIBS palpate_collision_core)

@@ -8,18 +8,17 @@
 // collision::LiveScene core, whose builder side runs on the builder thread here and whose
 // loop side (take a new scene after a contact is out, swap it in at the next pose) runs on
 // the query thread. /palpate/scene is re-announced at most once a second.
+#include <palpate/base/data_path.hpp>
 #include <palpate/collision/live_scene.hpp>
 #include <palpate/component.hpp>
 #include <palpate/msgs.hpp>
 #include <palpate/pose_msgs.hpp>
-#include <palpate/scene_io.hpp>
-#include <palpate/spr_collision.hpp>
+#include <palpate/geometry/scene_io.hpp>
 #include <palpate/stamp.hpp>
 #include <palpate/latency_window.hpp>
 
 #include <atomic>
 #include <chrono>
-#include <malloc.h>
 #include <thread>
 
 #include <semaphore.h>
@@ -50,13 +49,7 @@ class CollisionComponent : public Component {
   using SceneMesh = palpate_msgs::msg::dds_::SceneMesh_;
 
   void on_configure() override {
-    // Scene builds allocate and free tens of MB per sensed mesh. glibc hands blocks that
-    // big back to the kernel at once (mmap/munmap), and every next build faults them in
-    // again: 22 of 26 ms of a 16k-triangle refit on this VM (palpate_sensing_bench).
-    // Keep them in the heap instead (process-wide; memory stays reserved for reuse).
-    mallopt(M_MMAP_THRESHOLD, 64 << 20);
-    mallopt(M_TRIM_THRESHOLD, 256 << 20);
-    const std::string scene = params().declare_string(
+    const std::string scene = params().declare_path(
         "scene", "config/scenes/default.yaml", "scene file placing meshes in the PSM base frame (\"\" = none)");
     collision::LiveSceneOptions o;
     o.query.radius = params().declare("radius", 0.015, "m", 0.001, 0.1, "SPR radius (paper: 15 mm)");
@@ -79,12 +72,11 @@ class CollisionComponent : public Component {
     msg_.contacts().reserve(publish);
     publish_contacts_ = static_cast<size_t>(publish);
 
-    std::vector<collision::ScenePart> parts;
+    std::vector<geometry::ScenePart> parts;
     if (!scene.empty()) {
-      const std::string root = PALPATE_SOURCE_DIR;
       try {
-        parts = collision::load_scene_file(scene[0] == '/' ? scene : root + "/" + scene, root);
-      } catch (const collision::MeshError& e) {
+        parts = geometry::load_scene_file(scene, data_dir());
+      } catch (const geometry::MeshError& e) {
         throw ParameterError(context().name + ": scene: " + e.what());
       }
     }
@@ -169,17 +161,17 @@ class CollisionComponent : public Component {
   void fill_contact(const collision::ContactResult& r, const std::vector<collision::RawContact>& raw) {
     if (r.truncated) ++truncated_;
     msg_.in_contact(r.in_contact);
-    set_xyz(msg_.proxy(), r.proxy);
-    set_xyz(msg_.normal(), r.normal);
-    set_xyz(msg_.deflection(), r.deflection);
-    set_xyz(msg_.velocity(), r.velocity);
+    set_xyz(msg_.proxy(), r.p_SoP_S);
+    set_xyz(msg_.normal(), r.n_S);
+    set_xyz(msg_.deflection(), r.deflection_S);
+    set_xyz(msg_.velocity(), r.velocity_S);
     msg_.penetration_depth(r.depth);
     const size_t n = std::min(raw.size(), publish_contacts_);
     msg_.contacts().resize(n);  // within the reserved capacity
     for (size_t i = 0; i < n; ++i) {
       auto& c = msg_.contacts()[i];
-      set_xyz(c.position(), raw[i].position);
-      set_xyz(c.normal(), raw[i].normal);
+      set_xyz(c.position(), raw[i].p_SoC_S);
+      set_xyz(c.normal(), raw[i].n_S);
       c.depth(std::max(0.0, raw[i].depth));
       c.mesh_index(static_cast<uint32_t>(raw[i].part));
       c.triangle_id(raw[i].triangle);

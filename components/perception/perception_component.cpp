@@ -21,7 +21,7 @@
 #include <palpate/msgs.hpp>
 #include <palpate/point_cloud.hpp>
 #include <palpate/pose_msgs.hpp>
-#include <palpate/scene_io.hpp>
+#include <palpate/geometry/scene_io.hpp>
 #include <palpate/stamp.hpp>
 
 #include <Eigen/Geometry>

@@ -3,10 +3,9 @@
 find_package(embree 3 REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io)
 palpate_add_core_library(palpate_sensors_core SOURCES src/depth_camera.cpp src/cloud_files.cpp
-  PUBLIC_LIBS palpate_collision_core palpate_perception_core PRIVATE_LIBS embree ${PCL_IO_LIBRARIES})
+  PUBLIC_LIBS palpate_geometry palpate_perception_core PRIVATE_LIBS embree ${PCL_IO_LIBRARIES})
 palpate_add_unit_test(sensors.unit test_sensors SOURCES test/test_depth_camera.cpp test/test_cloud_files.cpp
-  LIBS palpate_sensors_core palpate_perception_core TIMEOUT 300)
-target_include_directories(test_sensors PRIVATE ${PROJECT_SOURCE_DIR}/components/collision/test)  # mesh_fixtures.hpp
+  LIBS palpate_sensors_core palpate_perception_core palpate_collision_core TIMEOUT 300)
 
 palpate_add_component(sensors SOURCES depth_camera_component.cpp cloud_player_component.cpp LIBS palpate_sensors_core)
 

@@ -15,7 +15,7 @@
 #include <palpate/depth_camera.hpp>
 #include <palpate/msgs.hpp>
 #include <palpate/point_cloud.hpp>
-#include <palpate/scene_io.hpp>
+#include <palpate/geometry/scene_io.hpp>
 #include <palpate/stamp.hpp>
 
 #include <cstring>

@@ -11,7 +11,10 @@
 // Usage: palpate_contact_bench [--quick] [--out FILE]
 // Exit status: 0 whatever the PASS/FAIL of the targets (a benchmark, not a test); 1 on an
 // internal error (bad mesh, I/O); 2 on bad arguments.
-#include <palpate/spr_collision.hpp>
+#include <palpate/collision/spr_query.hpp>
+#include "analytic_surfaces.hpp"
+
+#include <palpate/geometry/test_surfaces.hpp>
 
 #include <Eigen/Geometry>
 
@@ -32,17 +35,13 @@
 
 namespace {
 
-using Eigen::Vector3d;
-using Eigen::Vector3i;
+using namespace contact_bench;
 using palpate::collision::ContactResult;
 using palpate::collision::SceneModel;
 using palpate::collision::SprOptions;
 using palpate::collision::SprQuery;
 using palpate::collision::Strategy;
-using palpate::collision::TriangleMesh;
 
-constexpr double kRadius_m = 0.015;      // SPR radius r (the paper's)
-constexpr double kDepth_m = 0.003;       // pressed depth d while sliding
 constexpr double kSpeed_mps = 0.05;      // tip speed along the path and during the approach
 constexpr double kPeriod_s = 0.001;      // one query per sample, as the 1 kHz haptic loop
 constexpr double kApproachGap_m = 0.005; // the approach starts with the SPR this far outside
@@ -69,189 +68,6 @@ double percentile(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
   const size_t rank = static_cast<size_t>(std::ceil(q * v.size()));
   return v[std::min(v.size() - 1, rank == 0 ? 0 : rank - 1)];
-}
-
-// ---------------------------------------------------------------------------------------------
-// Analytic surfaces: a mesher, the outward normal anywhere near the surface (to check the
-// winding), and a path on the surface parametrised by lambda in [0, 1].
-
-struct SurfacePoint {
-  Vector3d p_SoP_S;  // point on the analytic surface (m)
-  Vector3d n_S;      // outward unit normal there
-};
-
-class Surface {
- public:
-  virtual ~Surface() = default;
-  virtual const char* name() const = 0;
-  virtual std::string description() const = 0;
-  virtual TriangleMesh mesh(double edge_m) const = 0;
-  virtual Vector3d outward(const Vector3d& p_SoP_S) const = 0;
-  /// The path; the centre curve at (r − d) above it must be longer than the slide needs.
-  virtual SurfacePoint path(double lambda) const = 0;
-};
-
-/// Quad grid (ni × nj cells) of vertex(i, j), split into (a, b, d) and (a, d, c) with
-/// a = (i, j), b = (i+1, j), c = (i, j+1), d = (i+1, j+1): counter-clockwise seen from the
-/// side ∂/∂i × ∂/∂j points to. wrap_i/wrap_j: the grid is periodic in that direction.
-template <class Vertex>
-TriangleMesh grid_mesh(int ni, int nj, bool wrap_i, bool wrap_j, Vertex vertex) {
-  TriangleMesh m;
-  const int vi = wrap_i ? ni : ni + 1, vj = wrap_j ? nj : nj + 1;
-  m.vertices.reserve(static_cast<size_t>(vi) * vj);
-  for (int j = 0; j < vj; ++j)
-    for (int i = 0; i < vi; ++i) m.vertices.push_back(vertex(i, j));
-  const auto index = [&](int i, int j) { return (j % vj) * vi + (i % vi); };
-  m.triangles.reserve(2 * static_cast<size_t>(ni) * nj);
-  for (int j = 0; j < nj; ++j)
-    for (int i = 0; i < ni; ++i) {
-      const int a = index(i, j), b = index(i + 1, j), c = index(i, j + 1), d = index(i + 1, j + 1);
-      m.triangles.emplace_back(a, b, d);
-      m.triangles.emplace_back(a, d, c);
-    }
-  return m;
-}
-
-class Plane : public Surface {
- public:
-  const char* name() const override { return "plane"; }
-  std::string description() const override {
-    return "z = 0, square grid patch ±40 mm split into right triangles; path: a straight line at 30° to the grid";
-  }
-  TriangleMesh mesh(double edge_m) const override {
-    const int n = static_cast<int>(std::round(2 * kHalf_m / edge_m));
-    const double step = 2 * kHalf_m / n;
-    return grid_mesh(n, n, false, false,
-                     [&](int i, int j) { return Vector3d(-kHalf_m + i * step, -kHalf_m + j * step, 0); });
-  }
-  Vector3d outward(const Vector3d&) const override { return Vector3d::UnitZ(); }
-  SurfacePoint path(double lambda) const override {
-    // 30° to the grid so the contact crosses edges, diagonals and vertices in every order.
-    const Vector3d dir(std::cos(M_PI / 6), std::sin(M_PI / 6), 0);
-    return {(-0.025 + 0.06 * lambda) * dir, Vector3d::UnitZ()};
-  }
-
- private:
-  static constexpr double kHalf_m = 0.04;  // path ±25 mm + the 9 mm contact disc + margin
-};
-
-/// UV sphere with one vertex per pole (a proper manifold: the pole fans are shaded like the
-/// rest); equator and meridian edges ≈ edge_m.
-TriangleMesh uv_sphere(double R, int slices) {
-  const int stacks = std::max(2, slices / 2);
-  TriangleMesh m;
-  m.vertices.emplace_back(0, 0, R);
-  for (int s = 1; s < stacks; ++s)
-    for (int k = 0; k < slices; ++k) {
-      const double th = M_PI * s / stacks, ph = 2 * M_PI * k / slices;
-      m.vertices.emplace_back(R * std::sin(th) * std::cos(ph), R * std::sin(th) * std::sin(ph), R * std::cos(th));
-    }
-  m.vertices.emplace_back(0, 0, -R);
-  const int north = 0, south = static_cast<int>(m.vertices.size()) - 1;
-  const auto ring = [&](int s, int k) { return 1 + (s - 1) * slices + (k % slices); };
-  for (int k = 0; k < slices; ++k) m.triangles.emplace_back(north, ring(1, k), ring(1, k + 1));
-  for (int s = 1; s < stacks - 1; ++s)
-    for (int k = 0; k < slices; ++k) {
-      const int a = ring(s, k), b = ring(s, k + 1), c = ring(s + 1, k), d = ring(s + 1, k + 1);
-      m.triangles.emplace_back(a, c, d);
-      m.triangles.emplace_back(a, d, b);
-    }
-  for (int k = 0; k < slices; ++k) m.triangles.emplace_back(ring(stacks - 1, k), south, ring(stacks - 1, k + 1));
-  return m;
-}
-
-class Sphere : public Surface {
- public:
-  static constexpr double kR_m = 0.05;
-  const char* name() const override { return "sphere"; }
-  std::string description() const override {
-    return "R = 50 mm, UV sphere (single-vertex poles, equator/meridian edges ≈ h); path: a great circle tilted "
-           "30° to the equator (latitude within ±30°)";
-  }
-  TriangleMesh mesh(double edge_m) const override {
-    return uv_sphere(kR_m, std::max(8, static_cast<int>(std::round(2 * M_PI * kR_m / edge_m))));
-  }
-  Vector3d outward(const Vector3d& p) const override { return p.normalized(); }
-  SurfacePoint path(double lambda) const override {
-    // 2 rad of a tilted great circle (124 mm at the centre's 62 mm: the 2 s speed runs),
-    // starting at -0.4 rad.
-    const double a = -0.4 + 2.0 * lambda;
-    const Vector3d e1 = Vector3d::UnitX(), e2(0, std::cos(M_PI / 6), std::sin(M_PI / 6));
-    const Vector3d n = std::cos(a) * e1 + std::sin(a) * e2;
-    return {kR_m * n, n};
-  }
-};
-
-class Cylinder : public Surface {
- public:
-  const char* name() const override { return "cylinder"; }
-  std::string description() const override {
-    return "R = 30 mm, axis z, open tube z = ±40 mm, edges ≈ h around and along; path: a helix at 30° pitch";
-  }
-  TriangleMesh mesh(double edge_m) const override {
-    const int slices = std::max(8, static_cast<int>(std::round(2 * M_PI * kR_m / edge_m)));
-    const int rings = std::max(1, static_cast<int>(std::round(2 * kHalf_m / edge_m)));
-    return grid_mesh(slices, rings, true, false, [&](int i, int j) {
-      const double ph = 2 * M_PI * i / slices;
-      return Vector3d(kR_m * std::cos(ph), kR_m * std::sin(ph), -kHalf_m + 2 * kHalf_m * j / rings);
-    });
-  }
-  Vector3d outward(const Vector3d& p) const override { return Vector3d(p.x(), p.y(), 0).normalized(); }
-  SurfacePoint path(double lambda) const override {
-    // Centre at 42 mm from the axis: 70 mm of helix, 30° pitch, z from -17.5 mm.
-    const double centre_R_m = kR_m + kRadius_m - kDepth_m, length_m = 0.07, pitch = M_PI / 6;
-    const double ph = lambda * length_m * std::cos(pitch) / centre_R_m;
-    const double z = -0.0175 + lambda * length_m * std::sin(pitch);
-    const Vector3d n(std::cos(ph), std::sin(ph), 0);
-    return {kR_m * n + z * Vector3d::UnitZ(), n};
-  }
-
- private:
-  static constexpr double kR_m = 0.03;
-  static constexpr double kHalf_m = 0.04;
-};
-
-class Torus : public Surface {
- public:
-  const char* name() const override { return "torus"; }
-  std::string description() const override {
-    return "R = 60 mm, tube 25 mm, axis z, full torus, edges ≈ h on the outer equator (shorter inside); path: "
-           "around the outer equator with a ±0.08 rad (±2 mm) tube-angle wobble";
-  }
-  TriangleMesh mesh(double edge_m) const override {
-    const int nu = std::max(8, static_cast<int>(std::round(2 * M_PI * (kR_m + kA_m) / edge_m)));
-    const int nv = std::max(8, static_cast<int>(std::round(2 * M_PI * kA_m / edge_m)));
-    return grid_mesh(nu, nv, true, true, [&](int i, int j) { return point(2 * M_PI * i / nu, 2 * M_PI * j / nv); });
-  }
-  Vector3d outward(const Vector3d& p) const override {
-    const Vector3d core = kR_m * Vector3d(p.x(), p.y(), 0).normalized();
-    return (p - core).normalized();
-  }
-  SurfacePoint path(double lambda) const override {
-    const double u = -0.3 + 0.8 * lambda;  // 78 mm at the centre's 97 mm
-    const double v = 0.08 * std::sin(12 * u);
-    const Vector3d n(std::cos(v) * std::cos(u), std::cos(v) * std::sin(u), std::sin(v));
-    return {point(u, v), n};
-  }
-
- private:
-  static constexpr double kR_m = 0.06, kA_m = 0.025;
-  static Vector3d point(double u, double v) {
-    return {(kR_m + kA_m * std::cos(v)) * std::cos(u), (kR_m + kA_m * std::cos(v)) * std::sin(u), kA_m * std::sin(v)};
-  }
-};
-
-/// Internal check: every triangle winds counter-clockwise seen from outside.
-void check_winding(const TriangleMesh& m, const Surface& surface) {
-  for (size_t t = 0; t < m.triangles.size(); ++t) {
-    const Vector3i& f = m.triangles[t];
-    const Vector3d& a = m.vertices[f(0)];
-    const Vector3d& b = m.vertices[f(1)];
-    const Vector3d& c = m.vertices[f(2)];
-    if ((b - a).cross(c - a).dot(surface.outward((a + b + c) / 3)) <= 0)
-      throw std::logic_error(std::string(surface.name()) + " mesh: triangle " + std::to_string(t) +
-                             " winds clockwise seen from outside");
-  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -361,9 +177,9 @@ Metrics run(const SceneModel& scene, const Variant& variant, const std::vector<P
       ++m.lost;  // no force at all: counted, kept out of the direction and depth statistics
       continue;
     }
-    err_deg.push_back(angle_deg(r.normal, s.n_S));
-    if (!last_n.isZero()) m.step_max_deg = std::max(m.step_max_deg, angle_deg(r.normal, last_n));
-    last_n = r.normal;
+    err_deg.push_back(angle_deg(r.n_S, s.n_S));
+    if (!last_n.isZero()) m.step_max_deg = std::max(m.step_max_deg, angle_deg(r.n_S, last_n));
+    last_n = r.n_S;
     depth_min = std::min(depth_min, r.depth);
     depth_max = std::max(depth_max, r.depth);
     depth_sum += r.depth;
@@ -522,7 +338,7 @@ void deep_press(Output& out) {
       for (int i = 0; i <= n; ++i)
         r = &q.query(p_xy + Vector3d(0, 0, from_z + (to_z - from_z) * i / n), Vector3d(0, 0, -kSpeed_mps));
       if (r->in_contact)
-        out(fmt(" %.2f / %.1f |", r->depth * 1e3, angle_deg(r->normal, Vector3d::UnitZ())));
+        out(fmt(" %.2f / %.1f |", r->depth * 1e3, angle_deg(r->n_S, Vector3d::UnitZ())));
       else
         out(" none |");
     }

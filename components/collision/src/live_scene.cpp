@@ -2,7 +2,12 @@
 
 #include <algorithm>
 
+
 namespace palpate::collision {
+
+using geometry::MeshError;
+using geometry::ScenePart;
+using geometry::TriangleMesh;
 
 LiveScene::LiveScene(const LiveSceneOptions& options, std::vector<ScenePart> parts)
     : options_(options), parts_(std::move(parts)) {
@@ -70,7 +75,7 @@ bool LiveScene::apply(const MeshUpdate& u) {
   const auto rev = revisions_.find(id);
   if (rev != revisions_.end() && u.revision <= rev->second) return false;  // stale or repeated
   TriangleMesh check = u.part.mesh;
-  validate(check);  // reject before it can replace a good mesh
+  geometry::validate(check);  // reject before it can replace a good mesh
   revisions_[id] = u.revision;
   stamps_[id] = u.stamp_ns;
   if (it != parts_.end()) *it = u.part;
@@ -81,7 +86,7 @@ bool LiveScene::apply(const MeshUpdate& u) {
 std::unique_ptr<Scene> LiveScene::build(bool* refitted) {
   const auto t0 = std::chrono::steady_clock::now();
   auto scene = std::make_unique<Scene>();
-  TriangleMesh merged = merge(parts_);
+  TriangleMesh merged = geometry::merge(parts_);
   bool refit = false;
   if (newest_ && newest_->same_topology(merged)) {
     try {

@@ -2,8 +2,9 @@
 // and the hand-over to a loop thread that queries while scenes are swapped.
 #include <palpate/collision/live_scene.hpp>
 
+#include <palpate/geometry/test_surfaces.hpp>
+
 #include "alloc_counter.hpp"
-#include "mesh_fixtures.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,6 +14,8 @@
 
 using namespace palpate::collision;
 using Eigen::Vector3d;
+using palpate::geometry::ScenePart;
+using palpate::geometry::fixtures::plane;
 
 namespace {
 constexpr double kRadius = 0.015;
@@ -31,7 +34,7 @@ MeshUpdate plate(uint32_t revision, double z, double step = 0.005, int64_t stamp
   MeshUpdate u;
   u.part.id = "plate";
   u.part.X_SK.translation().z() = z;
-  u.part.mesh = test::plane(0.05, step);
+  u.part.mesh = plane(0.05, step);
   u.revision = revision;
   u.stamp_ns = stamp_ns;
   return u;
@@ -123,7 +126,7 @@ TEST(LiveScene, AMalformedMeshIsRejectedAndTheSceneKept) {
 TEST(LiveScene, ChangedTopologyIsBuiltAnewAndQueuedMeshesOfAnIdCollapse) {
   std::vector<ScenePart> file(1);
   file[0].id = "floor";
-  file[0].mesh = test::plane(0.05, 0.005);
+  file[0].mesh = plane(0.05, 0.005);
   file[0].X_SK.translation().z() = -0.004;
   LiveScene s(nearest_options(), file);
   ASSERT_NE(s.query(), nullptr) << "the file's parts are current from the start";

@@ -1,7 +1,9 @@
-#include <palpate/spr_collision.hpp>
+#include <palpate/base/data_path.hpp>
+#include <palpate/collision/spr_query.hpp>
+#include <palpate/geometry/scene_io.hpp>
+#include <palpate/geometry/test_surfaces.hpp>
 
 #include "alloc_counter.hpp"
-#include "mesh_fixtures.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,22 +15,12 @@ using namespace palpate::collision;
 using Eigen::Vector3d;
 
 namespace {
-using palpate::collision::test::plane;
-/// A UV sphere of radius R centred at the origin, outward-facing triangles.
+using palpate::geometry::MeshError;
+using palpate::geometry::TriangleMesh;
+using palpate::geometry::fixtures::cube;
+using palpate::geometry::fixtures::plane;
 TriangleMesh sphere(double R, int slices, int stacks) {
-  TriangleMesh m;
-  for (int s = 0; s <= stacks; ++s)
-    for (int k = 0; k < slices; ++k) {
-      const double th = M_PI * s / stacks, ph = 2 * M_PI * k / slices;
-      m.vertices.emplace_back(R * std::sin(th) * std::cos(ph), R * std::sin(th) * std::sin(ph), R * std::cos(th));
-    }
-  for (int s = 0; s < stacks; ++s)
-    for (int k = 0; k < slices; ++k) {
-      const int a = s * slices + k, b = s * slices + (k + 1) % slices, c = a + slices, d = b + slices;
-      m.triangles.emplace_back(a, c, d);
-      m.triangles.emplace_back(a, d, b);
-    }
-  return m;
+  return palpate::geometry::fixtures::uv_sphere_open_poles(R, slices, stacks);
 }
 double angle_deg(const Vector3d& a, const Vector3d& b) {
   return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * 180 / M_PI;
@@ -41,9 +33,9 @@ TEST(SprCollision, PressedIntoAPlaneNearestIsExactAndTheAverageIsBiased) {
   const ContactResult& r = q.query(Vector3d(0.0012, -0.0031, 0.010), Vector3d(0.02, 0, -0.05));
   ASSERT_TRUE(r.in_contact);
   EXPECT_NEAR(r.depth, 0.005, 1e-9);
-  EXPECT_LT(angle_deg(r.normal, Vector3d::UnitZ()), 1e-6);
-  EXPECT_LT((r.deflection - Vector3d(0, 0, 0.005)).norm(), 1e-9);
-  EXPECT_LT((r.velocity - Vector3d(0, 0, -0.05)).norm(), 1e-9) << "ẋ is the velocity on the normal";
+  EXPECT_LT(angle_deg(r.n_S, Vector3d::UnitZ()), 1e-6);
+  EXPECT_LT((r.deflection_S - Vector3d(0, 0, 0.005)).norm(), 1e-9);
+  EXPECT_LT((r.velocity_S - Vector3d(0, 0, -0.05)).norm(), 1e-9) << "ẋ is the velocity on the normal";
   EXPECT_GT(r.contacts, 4u);  // one per touched triangle
   EXPECT_FALSE(q.query(Vector3d(0, 0, 0.016), Vector3d::Zero()).in_contact);
   // The paper's average of FCL's per-triangle normals: triangles touched only at an edge or
@@ -53,7 +45,7 @@ TEST(SprCollision, PressedIntoAPlaneNearestIsExactAndTheAverageIsBiased) {
   const ContactResult& a = paper.query(Vector3d(0.0012, -0.0031, 0.010), Vector3d::Zero());
   ASSERT_TRUE(a.in_contact);
   EXPECT_NEAR(a.depth, 0.005, 1e-9);
-  const double tilt = angle_deg(a.normal, Vector3d::UnitZ());
+  const double tilt = angle_deg(a.n_S, Vector3d::UnitZ());
   std::printf("paper_average on a 5 mm grid plane: normal tilted %.2f°\n", tilt);
   EXPECT_GT(tilt, 0.1);
   EXPECT_LT(tilt, 20.0);
@@ -65,7 +57,7 @@ TEST(SprCollision, NearestTellsInsideFromOutsideWhenTheCentreCrossesTheSurface) 
   const ContactResult& r = q.query(Vector3d(0.001, 0.002, -0.004), Vector3d::Zero());  // centre 4 mm below
   ASSERT_TRUE(r.in_contact);
   EXPECT_NEAR(r.depth, 0.019, 1e-9);
-  EXPECT_LT(angle_deg(r.normal, Vector3d::UnitZ()), 1e-6) << "still pushes out of the surface";
+  EXPECT_LT(angle_deg(r.n_S, Vector3d::UnitZ()), 1e-6) << "still pushes out of the surface";
 }
 
 TEST(SprCollision, OnACurvedMeshNearestFollowsTheAnalyticNormalBetterThanTheAverage) {
@@ -82,10 +74,10 @@ TEST(SprCollision, OnACurvedMeshNearestFollowsTheAnalyticNormalBetterThanTheAver
     const Vector3d c = (R + r - depth) * dir;
     const ContactResult& a = nearest.query(c, Vector3d::Zero());
     ASSERT_TRUE(a.in_contact);
-    worst_nearest = std::max(worst_nearest, angle_deg(a.normal, dir));
+    worst_nearest = std::max(worst_nearest, angle_deg(a.n_S, dir));
     const ContactResult& b = paper.query(c, Vector3d::Zero());
     ASSERT_TRUE(b.in_contact);
-    worst_paper = std::max(worst_paper, angle_deg(b.normal, dir));
+    worst_paper = std::max(worst_paper, angle_deg(b.n_S, dir));
   }
   std::printf("max direction error on a 6.5 mm-faceted sphere: nearest %.2f°, paper_average %.2f°\n", worst_nearest,
               worst_paper);
@@ -115,17 +107,6 @@ TEST(SprCollision, BadMeshesAreErrorsOrRepaired) {
 }
 
 namespace {
-/// An axis-aligned cube of half-size h centred at c, outward triangles (sharp 90° edges).
-TriangleMesh cube(double h, const Vector3d& c = Vector3d::Zero()) {
-  TriangleMesh m;
-  for (int i = 0; i < 8; ++i) m.vertices.push_back(c + h * Vector3d(i & 1 ? 1 : -1, i & 2 ? 1 : -1, i & 4 ? 1 : -1));
-  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (const auto& f : q) {
-    m.triangles.emplace_back(f[0], f[1], f[2]);
-    m.triangles.emplace_back(f[0], f[2], f[3]);
-  }
-  return m;
-}
 SprOptions proxy_options(bool shading = true, double friction = 0) {
   SprOptions o;
   o.radius = 0.015;
@@ -154,14 +135,14 @@ TEST(SprProxy, PressedDeeperThanTheRadiusTheProxyStaysOnTheSurface) {
   const ContactResult& r = *move(proxy, at, Vector3d(0.0012, -0.0031, -0.020));  // centre 20 mm below the surface
   ASSERT_TRUE(r.in_contact);
   EXPECT_NEAR(r.depth, 0.035, 1e-6);
-  EXPECT_LT(angle_deg(r.normal, Vector3d::UnitZ()), 1e-6);
-  EXPECT_NEAR(r.proxy.z(), 0.015, 1e-6) << "the proxy sphere rests on the surface";
-  EXPECT_NEAR(r.proxy.x(), 0.0012, 1e-6);
+  EXPECT_LT(angle_deg(r.n_S, Vector3d::UnitZ()), 1e-6);
+  EXPECT_NEAR(r.p_SoP_S.z(), 0.015, 1e-6) << "the proxy sphere rests on the surface";
+  EXPECT_NEAR(r.p_SoP_S.x(), 0.0012, 1e-6);
   EXPECT_FALSE(nearest.query(at, Vector3d::Zero()).in_contact) << "FCL sees nothing once the centre is deeper than r";
   // Back out: contact ends, the proxy follows the tip again.
   const ContactResult& free = *move(proxy, at, Vector3d(0, 0, 0.03));
   EXPECT_FALSE(free.in_contact);
-  EXPECT_LT((free.proxy - at).norm(), 1e-9);
+  EXPECT_LT((free.p_SoP_S - at).norm(), 1e-9);
 }
 
 TEST(SprProxy, ATipDrivenThroughAThinPlateNeverPopsThrough) {
@@ -172,7 +153,7 @@ TEST(SprProxy, ATipDrivenThroughAThinPlateNeverPopsThrough) {
   const ContactResult& r = *move(proxy, at, Vector3d(0.002, 0.001, -0.06), 0.002);
   ASSERT_TRUE(r.in_contact);
   EXPECT_NEAR(r.depth, 0.075, 1e-6);
-  EXPECT_GT(r.normal.z(), 0.999);
+  EXPECT_GT(r.n_S.z(), 0.999);
 }
 
 TEST(SprProxy, SlidingOnAFacetedSphereIsSmoothAndShadingFollowsTheAnalyticNormal) {
@@ -192,9 +173,9 @@ TEST(SprProxy, SlidingOnAFacetedSphereIsSmoothAndShadingFollowsTheAnalyticNormal
       const Vector3d dir(std::cos(a), std::sin(a), 0.05 * std::sin(3 * a));
       const ContactResult& r = q.query((R + 0.015 - depth) * dir.normalized(), Vector3d::Zero());
       ASSERT_TRUE(r.in_contact) << k;
-      worst_error = std::max(worst_error, angle_deg(r.normal, dir));
-      if (k > 0) worst_step = std::max(worst_step, angle_deg(r.normal, last));
-      last = r.normal;
+      worst_error = std::max(worst_error, angle_deg(r.n_S, dir));
+      if (k > 0) worst_step = std::max(worst_step, angle_deg(r.n_S, last));
+      last = r.n_S;
     }
     std::printf("proxy on a 6.5 mm-faceted sphere, shading %s: max direction error %.2f°, max change per 1 ms %.3f°\n",
                 shading ? "on" : "off", worst_error, worst_step);
@@ -211,7 +192,7 @@ TEST(SprProxy, EdgesAreRoundedByTheSphere) {
   q.query(at, Vector3d::Zero());
   move(q, at, Vector3d(0, 0, 0.034));
   move(q, at, Vector3d(0.02, 0, 0.034));  // 1 mm deep, right above the edge
-  Vector3d last = q.query(at, Vector3d::Zero()).normal;
+  Vector3d last = q.query(at, Vector3d::Zero()).n_S;
   EXPECT_LT(angle_deg(last, Vector3d::UnitZ()), 1e-6);
   double worst_step = 0;
   for (int k = 1; k <= 400; ++k) {  // a quarter circle around the edge at 14 mm from it
@@ -220,8 +201,8 @@ TEST(SprProxy, EdgesAreRoundedByTheSphere) {
     const ContactResult& r = q.query(tip, Vector3d::Zero());
     ASSERT_TRUE(r.in_contact) << k;
     EXPECT_NEAR(r.depth, 0.001, 1e-5) << "constant depth around the rounded edge";
-    worst_step = std::max(worst_step, angle_deg(r.normal, last));
-    last = r.normal;
+    worst_step = std::max(worst_step, angle_deg(r.n_S, last));
+    last = r.n_S;
   }
   EXPECT_LT(angle_deg(last, Vector3d::UnitX()), 0.1);
   EXPECT_LT(worst_step, 0.5) << "the normal turns continuously, no jump at the edge";
@@ -235,12 +216,12 @@ TEST(SprProxy, FrictionHoldsTheProxyInsideTheConeThenSlips) {
   move(q, at, Vector3d(0, 0, 0.011));  // 4 mm deep
   const ContactResult& stick = *move(q, at, Vector3d(0.001, 0, 0.011), 0.0002);
   ASSERT_TRUE(stick.in_contact);
-  EXPECT_NEAR(stick.proxy.x(), 0.0, 1e-6) << "sticks: 1 mm < μ·4 mm";
-  EXPECT_NEAR(stick.deflection.x(), -0.001, 1e-6) << "the friction force pulls back";
-  EXPECT_NEAR(stick.deflection.z(), 0.004, 1e-6);
+  EXPECT_NEAR(stick.p_SoP_S.x(), 0.0, 1e-6) << "sticks: 1 mm < μ·4 mm";
+  EXPECT_NEAR(stick.deflection_S.x(), -0.001, 1e-6) << "the friction force pulls back";
+  EXPECT_NEAR(stick.deflection_S.z(), 0.004, 1e-6);
   const ContactResult& slip = *move(q, at, Vector3d(0.010, 0, 0.011), 0.0002);
-  EXPECT_NEAR(slip.deflection.x(), -0.002, 1e-5) << "slips on the cone: μ·depth";
-  EXPECT_NEAR(slip.proxy.x(), 0.008, 1e-5);
+  EXPECT_NEAR(slip.deflection_S.x(), -0.002, 1e-5) << "slips on the cone: μ·depth";
+  EXPECT_NEAR(slip.p_SoP_S.x(), 0.008, 1e-5);
 }
 
 TEST(SprPaperPlane, AGrownPlaneRecoversTheFlatNormalThatTheAverageTilts) {
@@ -255,8 +236,8 @@ TEST(SprPaperPlane, AGrownPlaneRecoversTheFlatNormalThatTheAverageTilts) {
     const Vector3d tip(0.0012 + 0.003 * std::cos(a), -0.0031 + 0.003 * std::sin(a), 0.011);
     const ContactResult& r = q.query(tip, Vector3d::Zero());
     ASSERT_TRUE(r.in_contact);
-    if (k >= 50) worst_plane = std::max(worst_plane, angle_deg(r.normal, Vector3d::UnitZ()));
-    worst_avg = std::max(worst_avg, angle_deg(avg.query(tip, Vector3d::Zero()).normal, Vector3d::UnitZ()));
+    if (k >= 50) worst_plane = std::max(worst_plane, angle_deg(r.n_S, Vector3d::UnitZ()));
+    worst_avg = std::max(worst_avg, angle_deg(avg.query(tip, Vector3d::Zero()).n_S, Vector3d::UnitZ()));
     if (k >= 50) {
       EXPECT_NEAR(r.depth, 0.004, 1e-6);
     }
@@ -323,7 +304,7 @@ TEST(SceneRefit, ARefittedModelAnswersLikeARebuiltOne) {
       ++contacts;
       // (The proxy's settle rounds see the triangles in BVH order, which differs: 1 µm, 0.06°.)
       EXPECT_NEAR(a.depth, b.depth, 1e-6) << to_string(strategy);
-      EXPECT_LT((a.normal - b.normal).norm(), 2e-3) << to_string(strategy);
+      EXPECT_LT((a.n_S - b.n_S).norm(), 2e-3) << to_string(strategy);
     }
     EXPECT_GT(contacts, 50) << to_string(strategy);  // the points did probe the surface
   }
@@ -369,9 +350,9 @@ TEST(SprProxy, AfterASwapToARaisedSurfaceTheProxyIsPushedOutAndStillSlides) {
   ContactResult c = qb.query(tip, Vector3d::Zero());
   EXPECT_TRUE(c.in_contact);
   EXPECT_NEAR(c.depth, 0.0025, 1e-5);         // measured from the raised surface
-  EXPECT_GE(c.proxy.z(), 0.0005 + r - 1e-6);  // outside it
+  EXPECT_GE(c.p_SoP_S.z(), 0.0005 + r - 1e-6);  // outside it
   for (int i = 1; i <= 20; ++i) c = qb.query(tip + Vector3d(0.0005 * i, 0, 0), Vector3d::Zero());
-  EXPECT_NEAR(c.proxy.x(), 0.01, 1e-5);  // slid along with the tip
+  EXPECT_NEAR(c.p_SoP_S.x(), 0.01, 1e-5);  // slid along with the tip
   EXPECT_NEAR(c.depth, 0.0025, 1e-5);
 }
 
@@ -400,13 +381,36 @@ TEST(SprProxy, InAConcaveCornerTheContactIsContinuous) {
     ASSERT_TRUE(c.in_contact) << i;
     if (i > 20) {
       max_jump = std::max(max_jump, std::abs(c.depth - prev.depth));
-      max_turn = std::max(max_turn, angle_deg(c.normal, prev.normal));
+      max_turn = std::max(max_turn, angle_deg(c.n_S, prev.n_S));
     }
     prev = c;
   }
   EXPECT_NEAR(prev.depth, std::sqrt(2.0) * 0.0015, 3e-4);  // the spring to the corner's proxy
-  EXPECT_NEAR(angle_deg(prev.normal, Vector3d(0, -1, 1)), 0, 5);
+  EXPECT_NEAR(angle_deg(prev.n_S, Vector3d(0, -1, 1)), 0, 5);
   EXPECT_LT(max_jump, 1e-4) << "depth jumped between samples";
   EXPECT_LT(max_turn, 3) << "normal jumped between samples";
   std::printf("corner: largest depth change %.4f mm, normal change %.2f° per sample\n", max_jump * 1e3, max_turn);
+}
+
+TEST(SprProxy, ItRestsOnTheSurfaceInTheShippedSceneOrganRibCorner) {
+  // Found in a closed-loop run: sliding into the concave corner where the rib lies on the
+  // organ, the proxy's rounds cycled between two creased features and ended lifted off the
+  // surface, so contact flickered on and off at 1 kHz. The path is the recorded tool tip.
+  const std::string root = palpate::data_dir();
+  const auto parts = palpate::geometry::load_scene_file(root + "/config/scenes/default.yaml", root);
+  const SceneModel scene(palpate::geometry::merge(parts));
+  SprOptions o;
+  SprQuery q(scene, o);
+  const Eigen::Vector3d above(0.00684, 0.00786, -0.110), from(0.00684, 0.00786, -0.1201), to(0.00294, 0.00964, -0.12014);
+  q.query(above, Eigen::Vector3d::Zero());
+  for (int k = 0; k <= 100; ++k) q.query(above + (from - above) * k / 100.0, Eigen::Vector3d::Zero());
+  int flicker = 0, touching = 0;
+  for (int k = 0; k <= 300; ++k) {
+    const Eigen::Vector3d tip = from + (to - from) * k / 300.0;
+    const ContactResult& r = q.query(tip, Eigen::Vector3d::Zero());
+    if (r.in_contact) ++touching;
+    else if ((r.p_SoP_S - tip).norm() > 1e-6) ++flicker;
+  }
+  EXPECT_EQ(flicker, 0) << "samples reported free while the proxy was held away from the tip";
+  EXPECT_EQ(touching, 301);
 }

@@ -28,8 +28,8 @@
 #include <palpate/msgs.hpp>
 #include <palpate/point_cloud.hpp>
 #include <palpate/pose_msgs.hpp>
-#include <palpate/scene_io.hpp>
-#include <palpate/spr_collision.hpp>
+#include <palpate/collision/spr_query.hpp>
+#include <palpate/geometry/scene_io.hpp>
 
 #include <algorithm>
 #include <atomic>

@@ -1,5 +1,6 @@
 // PointCloud2 layouts (accepted and rejected, each with a message naming the problem) and
 // meshing organized and unorganized clouds without NaN vertices.
+#include <palpate/collision/scene_model.hpp>
 #include <palpate/point_cloud.hpp>
 
 #include <gtest/gtest.h>

@@ -3,11 +3,11 @@
 // lies within a stated distance of the scene mesh (Hausdorff, both ways over the visible
 // region).
 #include <palpate/base/data_path.hpp>
+#include <palpate/collision/spr_query.hpp>
 #include <palpate/depth_camera.hpp>
+#include <palpate/geometry/scene_io.hpp>
+#include <palpate/geometry/test_surfaces.hpp>
 #include <palpate/point_cloud.hpp>
-#include <palpate/scene_io.hpp>
-
-#include "mesh_fixtures.hpp"
 
 #include <gtest/gtest.h>
 
@@ -19,7 +19,7 @@ using namespace palpate;
 using Eigen::Vector3d;
 
 namespace {
-using palpate::collision::test::plane;
+using palpate::geometry::fixtures::plane;
 Eigen::Isometry3d looking_down(double height) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation() = Vector3d(0, 0, height);

@@ -10,7 +10,7 @@
 #include <palpate/base/data_path.hpp>
 #include <palpate/cloud_files.hpp>
 #include <palpate/depth_camera.hpp>
-#include <palpate/scene_io.hpp>
+#include <palpate/geometry/scene_io.hpp>
 
 #include <cmath>
 #include <cstdio>

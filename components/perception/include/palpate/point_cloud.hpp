@@ -6,7 +6,7 @@
 // Everything else is a CloudError naming what is wrong.
 #pragma once
 
-#include <palpate/spr_collision.hpp>
+#include <palpate/geometry/triangle_mesh.hpp>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>

@@ -11,7 +11,7 @@
 // fraction. Deterministic for a given seed.
 #pragma once
 
-#include <palpate/spr_collision.hpp>
+#include <palpate/geometry/triangle_mesh.hpp>
 
 #include <Eigen/Geometry>
 

@@ -22,9 +22,9 @@
 // An unconsumed ready scene is replaced by a newer one (the builder frees the stale one).
 #pragma once
 
-#include <palpate/scene_io.hpp>
-#include <palpate/spr_collision.hpp>
 #include <palpate/collision/mailbox.hpp>
+#include <palpate/collision/spr_query.hpp>
+#include <palpate/geometry/scene_io.hpp>
 
 #include <chrono>
 #include <condition_variable>
@@ -40,7 +40,7 @@ namespace palpate::collision {
 
 /// One mesh for the scene, as it arrives (from a topic or anywhere else).
 struct MeshUpdate {
-  ScenePart part;          ///< id, X_SK and the mesh in K; no triangles: remove the id
+  geometry::ScenePart part;          ///< id, X_SK and the mesh in K; no triangles: remove the id
   uint32_t revision = 0;   ///< per id: only a newer revision replaces a mesh
   int64_t stamp_ns = 0;    ///< when the mesh was measured (0: unknown)
 };
@@ -74,8 +74,8 @@ struct UpdateOutcome {
 class LiveScene {
  public:
   /// Builds the first scene from `parts` (none: an empty scene) and makes it current.
-  /// Throws MeshError from SceneModel or std::invalid_argument from SprQuery.
-  LiveScene(const LiveSceneOptions& options, std::vector<ScenePart> parts);
+  /// Throws geometry::MeshError from SceneModel or std::invalid_argument from SprQuery.
+  LiveScene(const LiveSceneOptions& options, std::vector<geometry::ScenePart> parts);
   ~LiveScene();
   LiveScene(const LiveScene&) = delete;
   LiveScene& operator=(const LiveScene&) = delete;
@@ -99,7 +99,7 @@ class LiveScene {
   /// to the loop. Errors go to status().error.
   UpdateOutcome update();
   /// The parts as they stand (the scene file's and the accepted meshes).
-  const std::vector<ScenePart>& parts() const { return parts_; }
+  const std::vector<geometry::ScenePart>& parts() const { return parts_; }
 
   // ---- loop thread: no allocation, no lock, no free ----
   /// The scene to query now (never null; its query is null while the scene is empty).
@@ -123,7 +123,7 @@ class LiveScene {
   // Hand-over.
   Mailbox<Scene> ready_, retired_;
   // Builder-thread state.
-  std::vector<ScenePart> parts_;
+  std::vector<geometry::ScenePart> parts_;
   std::map<std::string, uint32_t> revisions_;
   std::map<std::string, int64_t> stamps_;
   std::shared_ptr<const SceneModel> newest_;  // the newest model built: the refit source

@@ -3,14 +3,14 @@
 // loop: it allocates freely and reports every problem as a MeshError naming the file.
 #pragma once
 
-#include <palpate/spr_collision.hpp>
+#include <palpate/geometry/triangle_mesh.hpp>
 
 #include <Eigen/Geometry>
 
 #include <string>
 #include <vector>
 
-namespace palpate::collision {
+namespace palpate::geometry {
 
 /// Loads every triangle of every mesh in the file, applying the file's node transforms and
 /// `scale` (file units → m), and welds vertices closer than `weld_tolerance_m` (STL has no
@@ -39,4 +39,13 @@ Eigen::Isometry3d pose_from_xyz_rpy(const Eigen::Vector3d& xyz, const Eigen::Vec
 /// One mesh in S from all parts (part index = position in `parts`), for one BVH.
 TriangleMesh merge(const std::vector<ScenePart>& parts);
 
+}  // namespace palpate::geometry
+
+namespace palpate::collision {  // the names perception and sensors spell today
+using geometry::load_mesh_file;
+using geometry::load_scene_file;
+using geometry::merge;
+using geometry::pose_from_xyz_rpy;
+using geometry::ScenePart;
+using geometry::weld;
 }  // namespace palpate::collision

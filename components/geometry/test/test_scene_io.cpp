@@ -1,6 +1,7 @@
 // Scene files and mesh files: the shipped scene loads, each format loads and welds, and
 // every kind of bad input is a MeshError naming the file.
-#include <palpate/scene_io.hpp>
+#include <palpate/base/data_path.hpp>
+#include <palpate/geometry/scene_io.hpp>
 
 #include <gtest/gtest.h>
 
@@ -11,10 +12,10 @@
 
 #include <unistd.h>
 
-using namespace palpate::collision;
+using namespace palpate::geometry;
 
 namespace {
-const std::string kRoot = PALPATE_SOURCE_DIR;
+const std::string kRoot = palpate::data_dir();
 
 std::string write_temp(const std::string& name, const std::string& text) {
   const auto dir = std::filesystem::temp_directory_path() / ("palpate_scene_io_" + std::to_string(::getpid()));
@@ -46,9 +47,11 @@ TEST(SceneIo, TheShippedMeshesLoadWeldedAndClosed) {
   const TriangleMesh wall = load_mesh_file(kRoot + "/scene_meshes/wall_plate.obj");
   EXPECT_EQ(wall.triangles.size(), 800u);
   EXPECT_EQ(wall.vertices.size(), 441u);
-  // Every mesh builds a scene without repairs.
-  EXPECT_EQ(SceneModel(organ).report().degenerate_removed, 0u);
-  EXPECT_EQ(SceneModel(rib).report().degenerate_removed, 0u);
+  // Every mesh is valid without repairs.
+  TriangleMesh copy = organ;
+  EXPECT_EQ(validate(copy).degenerate_removed, 0u);
+  copy = rib;
+  EXPECT_EQ(validate(copy).degenerate_removed, 0u);
 }
 
 TEST(SceneIo, SceneFilePlacesPartsAndMergeKeepsTheirIndices) {
@@ -133,26 +136,4 @@ TEST(SceneIo, WeldMergesCoincidentVerticesOnly) {
   EXPECT_EQ(m.vertices.size(), 5u);
   EXPECT_EQ(m.triangles[1](0), 1);
   EXPECT_EQ(m.triangles[1](2), 2);
-}
-
-TEST(SceneIo, TheProxyRestsOnTheSurfaceInTheOrganRibCorner) {
-  // Found in a closed-loop run: sliding into the concave corner where the rib lies on the
-  // organ, the proxy's rounds cycled between two creased features and ended lifted off the
-  // surface, so contact flickered on and off at 1 kHz. The path is the recorded tool tip.
-  const auto parts = load_scene_file(kRoot + "/config/scenes/default.yaml", kRoot);
-  const SceneModel scene(merge(parts));
-  SprOptions o;
-  SprQuery q(scene, o);
-  const Eigen::Vector3d above(0.00684, 0.00786, -0.110), from(0.00684, 0.00786, -0.1201), to(0.00294, 0.00964, -0.12014);
-  q.query(above, Eigen::Vector3d::Zero());
-  for (int k = 0; k <= 100; ++k) q.query(above + (from - above) * k / 100.0, Eigen::Vector3d::Zero());
-  int flicker = 0, touching = 0;
-  for (int k = 0; k <= 300; ++k) {
-    const Eigen::Vector3d tip = from + (to - from) * k / 300.0;
-    const ContactResult& r = q.query(tip, Eigen::Vector3d::Zero());
-    if (r.in_contact) ++touching;
-    else if ((r.proxy - tip).norm() > 1e-6) ++flicker;
-  }
-  EXPECT_EQ(flicker, 0) << "samples reported free while the proxy was held away from the tip";
-  EXPECT_EQ(touching, 301);
 }

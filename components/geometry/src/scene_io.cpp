@@ -1,4 +1,4 @@
-#include <palpate/scene_io.hpp>
+#include <palpate/geometry/scene_io.hpp>
 
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
@@ -12,7 +12,7 @@
 #include <set>
 #include <unordered_map>
 
-namespace palpate::collision {
+namespace palpate::geometry {
 
 namespace {
 void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, double scale, TriangleMesh& out) {
@@ -229,4 +229,4 @@ TriangleMesh merge(const std::vector<ScenePart>& parts) {
   return out;
 }
 
-}  // namespace palpate::collision
+}  // namespace palpate::geometry

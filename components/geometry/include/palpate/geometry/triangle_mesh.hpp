@@ -1,0 +1,40 @@
+// palpate::geometry::TriangleMesh — the mesh type every layer above shares (perception makes
+// them, the depth camera renders them, collision queries them), and its validation.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <stdexcept>
+#include <vector>
+
+namespace palpate::geometry {
+
+class MeshError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct TriangleMesh {
+  std::vector<Eigen::Vector3d> vertices;  ///< m
+  std::vector<Eigen::Vector3i> triangles; ///< vertex indices, counter-clockwise seen from outside
+  std::vector<int> part;                  ///< scene part of each triangle (empty: all part 0)
+};
+
+struct MeshReport {
+  size_t degenerate_removed = 0;
+};
+
+/// Throws MeshError on an empty mesh, non-finite vertices, out-of-range indices or a `part`
+/// list of the wrong length; removes degenerate (zero-area or repeated-index) triangles and
+/// reports how many.
+MeshReport validate(TriangleMesh& mesh);
+
+}  // namespace palpate::geometry
+
+namespace palpate::collision {  // the names perception and sensors spell today
+using geometry::MeshError;
+using geometry::MeshReport;
+using geometry::TriangleMesh;
+using geometry::validate;
+}  // namespace palpate::collision

@@ -1,0 +1,41 @@
+#include <palpate/geometry/triangle_mesh.hpp>
+
+#include <Eigen/Geometry>
+
+#include <string>
+
+namespace palpate::geometry {
+
+MeshReport validate(TriangleMesh& m) {
+  MeshReport r;
+  if (m.vertices.empty() || m.triangles.empty()) throw MeshError("mesh: no vertices or no triangles");
+  if (!m.part.empty() && m.part.size() != m.triangles.size())
+    throw MeshError("mesh: " + std::to_string(m.part.size()) + " part indices for " +
+                    std::to_string(m.triangles.size()) + " triangles");
+  for (size_t i = 0; i < m.vertices.size(); ++i)
+    if (!m.vertices[i].allFinite()) throw MeshError("mesh: vertex " + std::to_string(i) + " is not finite");
+  std::vector<Eigen::Vector3i> kept;
+  std::vector<int> kept_part;
+  kept.reserve(m.triangles.size());
+  kept_part.reserve(m.triangles.size());
+  for (size_t t = 0; t < m.triangles.size(); ++t) {
+    const Eigen::Vector3i& f = m.triangles[t];
+    for (int k = 0; k < 3; ++k)
+      if (f(k) < 0 || static_cast<size_t>(f(k)) >= m.vertices.size())
+        throw MeshError("mesh: triangle " + std::to_string(t) + " refers to vertex " + std::to_string(f(k)) +
+                        " of " + std::to_string(m.vertices.size()));
+    const Eigen::Vector3d n = (m.vertices[f(1)] - m.vertices[f(0)]).cross(m.vertices[f(2)] - m.vertices[f(0)]);
+    if (f(0) == f(1) || f(1) == f(2) || f(0) == f(2) || n.norm() < 1e-14) {
+      ++r.degenerate_removed;
+      continue;
+    }
+    kept.push_back(f);
+    kept_part.push_back(m.part.empty() ? 0 : m.part[t]);
+  }
+  if (kept.empty()) throw MeshError("mesh: every triangle is degenerate");
+  m.triangles.swap(kept);
+  m.part.swap(kept_part);
+  return r;
+}
+
+}  // namespace palpate::geometry

@@ -2,6 +2,7 @@
 add_subdirectory(base)
 add_subdirectory(dds)
 add_subdirectory(framework)
+add_subdirectory(geometry)
 add_subdirectory(robot_model)
 add_subdirectory(mtm_sim)
 add_subdirectory(gravity_id)

@@ -4,5 +4,5 @@ target_link_libraries(palpate PRIVATE palpate_dds palpate_msgs CLI11::CLI11)
 install(TARGETS palpate RUNTIME DESTINATION bin)
 
 add_executable(palpate_monitor palpate_monitor.cpp)
-target_link_libraries(palpate_monitor PRIVATE palpate_framework)
+target_link_libraries(palpate_monitor PRIVATE palpate_framework CLI11::CLI11)
 install(TARGETS palpate_monitor RUNTIME DESTINATION bin)

@@ -2,6 +2,7 @@
 // domain), prints live figures twice a second and, with --out, records a run folder.
 //
 //   palpate_monitor [--out DIR] [--duration S] [--from-first] [--backend B] [--domain N] [--qos FILE] [--quiet]
+//   (`--help` lists them with their defaults)
 //
 // --from-first: the duration counts from the first ContactState received (waiting up to 60 s
 // for it), so a graph that is slow to start still gets its full recording.
@@ -17,6 +18,7 @@
 #include <palpate/msgs.hpp>
 #include <palpate/pose_msgs.hpp>
 
+#include <CLI/CLI.hpp>
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -65,11 +67,6 @@ struct StatusRow {
   uint64_t cycles, misses;
 };
 
-[[noreturn]] void usage(const std::string& what) {
-  std::cerr << "palpate_monitor: " << what << "\n"
-            << "usage: palpate_monitor [--out DIR] [--duration S] [--from-first] [--backend B] [--domain N] [--qos FILE] [--quiet]\n";
-  std::exit(2);
-}
 
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return NAN;
@@ -83,20 +80,19 @@ int main(int argc, char** argv) {
   double duration = 0;
   int domain = -1;
   bool quiet = false, from_first = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string k = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) usage(k + " needs a value");
-      return argv[++i];
-    };
-    if (k == "--out") out_dir = value();
-    else if (k == "--duration") duration = std::atof(value().c_str());
-    else if (k == "--backend") backend = value();
-    else if (k == "--domain") domain = std::atoi(value().c_str());
-    else if (k == "--qos") qos_file = value();
-    else if (k == "--quiet") quiet = true;
-    else if (k == "--from-first") from_first = true;
-    else usage("unknown option " + k);
+  CLI::App app{"palpate_monitor: live figures of a running closed loop over DDS, and with --out a run folder"};
+  app.option_defaults()->always_capture_default();
+  app.add_option("--out", out_dir, "record a run folder here (contact/wrench/status CSV, scene OBJ, summary)");
+  app.add_option("--duration", duration, "stop after this many seconds (0: until Ctrl-C)")->check(CLI::NonNegativeNumber);
+  app.add_flag("--from-first", from_first, "count the duration from the first ContactState (waiting up to 60 s)");
+  app.add_option("--backend", backend, "DDS vendor: fastdds | cyclonedds (default: $PALPATE_DDS_BACKEND, else fastdds)");
+  app.add_option("--domain", domain, "DDS domain id (default: $PALPATE_DOMAIN_ID, else 0)")->check(CLI::Range(-1, 232));
+  app.add_option("--qos", qos_file, "QoS file (default: config/qos.yaml in the data directory)");
+  app.add_flag("--quiet", quiet, "no live figures");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);

@@ -1,7 +1,3 @@
-# The geometry library the collision core, perception and the sensors share (kept beside
-# collision; components/CMakeLists.txt may list it on its own instead).
-add_subdirectory(${PROJECT_SOURCE_DIR}/components/geometry ${PROJECT_BINARY_DIR}/components/geometry)
-
 # palpate_collision_core: SPR vs scene mesh with FCL, the contact strategies, the live scene
 # the loop queries while meshes arrive. No DDS.
 find_package(fcl REQUIRED)

@@ -16,6 +16,7 @@
 #include <palpate/base/data_path.hpp>
 #include <palpate/component.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/process_settings.hpp>
 #include <palpate/stamp.hpp>
 
 #include <CLI/CLI.hpp>
@@ -27,20 +28,11 @@
 #include <map>
 #include <thread>
 
-#include <malloc.h>
 
 namespace {
 
 std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop = true; }
-
-// Process-wide settings belong to the process, not to a component. Keep big freed blocks
-// in the heap: glibc would unmap them at once and every next scene build or cloud would
-// page-fault them back in (docs/dev-notes.md, "glibc gives big freed blocks back").
-void apply_process_settings() {
-  mallopt(M_MMAP_THRESHOLD, 64 << 20);
-  mallopt(M_TRIM_THRESHOLD, 256 << 20);
-}
 
 struct Options {
   std::string spec, component, name, params, qos, backend, describe;

@@ -5,7 +5,8 @@ target_link_libraries(palpate_experiments PUBLIC palpate_mtm_sim_core palpate_mt
 install(TARGETS palpate_experiments LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
 add_executable(palpate_virtual_wall src/virtual_wall_main.cpp)
-target_link_libraries(palpate_virtual_wall PRIVATE palpate_experiments palpate_base)
+find_package(CLI11 REQUIRED)
+target_link_libraries(palpate_virtual_wall PRIVATE palpate_experiments palpate_base CLI11::CLI11)
 install(TARGETS palpate_virtual_wall RUNTIME DESTINATION lib/palpate)
 
 add_executable(test_experiments test/test_virtual_wall.cpp)
@@ -19,3 +20,11 @@ add_test(NAME experiments.virtual_wall_realtime_agrees
                  --out ${CMAKE_CURRENT_BINARY_DIR} --domain 49)
 # RUN_SERIAL: timing on 2 cores should not compete with the other DDS tests.
 set_tests_properties(experiments.virtual_wall_realtime_agrees PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# Sensing benchmark (docs/perception.md): sensor frame → geometry in the loop, per stage, and
+# the contact query with and without live-mesh swaps. It spans sensors, perception and
+# collision, so it sits here, above all three. Not a test: run it by hand.
+add_executable(palpate_sensing_bench bench/sensing_bench.cpp)
+target_link_libraries(palpate_sensing_bench PRIVATE palpate_collision_core palpate_perception_core palpate_sensors_core
+  palpate_framework palpate_msgs CLI11::CLI11)
+install(TARGETS palpate_sensing_bench RUNTIME DESTINATION lib/palpate)

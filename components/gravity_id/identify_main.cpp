@@ -12,6 +12,8 @@
 #include <palpate/mtm_plant.hpp>
 #include <palpate/msgs.hpp>
 
+#include <CLI/CLI.hpp>
+
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -27,28 +29,20 @@ int main(int argc, char** argv) {
   unsigned seed = 21;
   bool use_dds = false;
   int domain = -1;
-  for (int i = 1; i < argc; ++i) {
-    const std::string k = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::cerr << k << " needs a value\n";
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (k == "--dds") use_dds = true;
-    else if (k == "--out") out = value();
-    else if (k == "--configs") configs = std::strtoul(value().c_str(), nullptr, 10);
-    else if (k == "--held-out") held_out = std::strtoul(value().c_str(), nullptr, 10);
-    else if (k == "--seed") seed = static_cast<unsigned>(std::strtoul(value().c_str(), nullptr, 10));
-    else if (k == "--arm") arm_name = value();
-    else if (k == "--backend") backend = value();
-    else if (k == "--domain") domain = std::atoi(value().c_str());
-    else {
-      std::cerr << "usage: palpate_identify_gravity [--out FILE] [--configs N] [--held-out M] [--seed S] "
-                   "[--dds [--arm MTMR] [--backend B] [--domain D]]\n";
-      return 2;
-    }
+  CLI::App app{"palpate_identify_gravity: run the gravity calibration and write the identified parameters"};
+  app.option_defaults()->always_capture_default();
+  app.add_option("--out", out, "parameter file to write (relative: the working directory)");
+  app.add_option("--configs", configs, "calibration configurations")->check(CLI::PositiveNumber);
+  app.add_option("--held-out", held_out, "held-out configurations for the report")->check(CLI::NonNegativeNumber);
+  app.add_option("--seed", seed, "random seed of the configurations");
+  app.add_flag("--dds", use_dds, "calibrate over DDS (mtm_sim or a real dVRK MTM) instead of lock-step");
+  app.add_option("--arm", arm_name, "--dds: CRTK namespace of the arm");
+  app.add_option("--backend", backend, "--dds: DDS vendor, fastdds | cyclonedds");
+  app.add_option("--domain", domain, "--dds: DDS domain id (default: $PALPATE_DOMAIN_ID)")->check(CLI::Range(-1, 232));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
   try {
     const robot::Model model = robot::Model::from_urdf_file(palpate::data_dir() + "/config/mtm.urdf",

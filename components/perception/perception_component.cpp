@@ -1,15 +1,10 @@
 // palpate::Perception — point clouds from any sensor to a scene mesh for the collision
 // component (the paper's Figure 2, which it planned but never built).
 //
-//   input   cloud       /camera/depth/points   sensor_msgs/PointCloud2 (profile "sensor_data"), callback
-//   output  scene_mesh  /palpate/scene_mesh    palpate_msgs/SceneMesh (profile "scene": late joiners get
-//                                              the newest), vertices in the sensor frame C, pose X_SC
-//   rate    one mesh per cloud, on the component's worker thread, always from the newest cloud
-//           (meshing slower than the sensor drops clouds instead of queueing them)
-//   params  mesh_id, frame_id (scene frame S), sensor_xyz [m], sensor_rpy [rad] (X_SC, the
-//           sensor's registered pose), crop (bool), crop_min/crop_max [m, sensor frame],
-//           voxel_m, outlier_k, outlier_std, bin_px, organized_step, stable_topology, smooth_px, smooth_max_jump_m,
-//           max_edge_m, greedy_radius_m
+// Ports and parameters: `palpate_container --describe palpate::Perception` (printed from the
+// declarations below). One SceneMesh (vertices in the sensor frame C, pose X_SC) per cloud, on
+// the worker thread (started in activate), always from the newest cloud: meshing slower than
+// the sensor drops clouds instead of queueing them.
 //
 // A cloud with a bad layout (missing field, inconsistent steps or size, big-endian) is
 // rejected with its reason in the status and counted; the component keeps running. The
@@ -42,12 +37,7 @@ class PerceptionComponent : public Component {
   explicit PerceptionComponent(const ComponentContext& c) : Component(c) {}
   ~PerceptionComponent() override {
     cloud_sub_.reset();
-    {
-      std::lock_guard<std::mutex> l(mutex_);
-      stop_ = true;
-    }
-    wake_.notify_one();
-    if (worker_.joinable()) worker_.join();
+    stop_worker();
   }
 
  protected:
@@ -77,15 +67,31 @@ class PerceptionComponent : public Component {
     o_.greedy_radius_m = params().declare("greedy_radius_m", 0.01, "m", 0.0005, 0.5, "unorganized clouds: greedy projection radius");
     X_SC_ = collision::pose_from_xyz_rpy(Eigen::Vector3d(xyz[0], xyz[1], xyz[2]), Eigen::Vector3d(rpy[0], rpy[1], rpy[2]));
     mesh_pub_ = make_publisher<SceneMesh>("scene_mesh", "/palpate/scene_mesh", "scene");
+    cloud_sub_ = make_subscription<PointCloud2>(
+        "cloud", "/camera/depth/points", "sensor_data",
+        [this](const PointCloud2& c, const dds::SampleInfo&) {
+          if (state() != LifecycleState::active) return;
+          std::lock_guard<std::mutex> l(mutex_);
+          pending_ = c;  // the newest only (a whole cloud: this callback allocates)
+          have_pending_ = true;
+          wake_.notify_one();
+        },
+        CallbackKind::may_allocate);
+  }
+
+  void on_activate() override {
+    {
+      std::lock_guard<std::mutex> l(mutex_);
+      stop_ = false;
+      have_pending_ = false;
+    }
     worker_ = std::thread([this] { run(); });
-    cloud_sub_ = make_subscription<PointCloud2>("cloud", "/camera/depth/points", "sensor_data",
-                                                [this](const PointCloud2& c, const dds::SampleInfo&) {
-                                                  if (state() != LifecycleState::active) return;
-                                                  std::lock_guard<std::mutex> l(mutex_);
-                                                  pending_ = c;  // the newest only
-                                                  have_pending_ = true;
-                                                  wake_.notify_one();
-                                                });
+  }
+
+  void on_deactivate() override { stop_worker(); }
+  void on_cleanup() override {
+    cloud_sub_.reset();
+    mesh_pub_.reset();
   }
 
   void add_figures(ComponentFigures& f) override {
@@ -100,6 +106,15 @@ class PerceptionComponent : public Component {
   }
 
  private:
+  void stop_worker() {
+    {
+      std::lock_guard<std::mutex> l(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_one();
+    if (worker_.joinable()) worker_.join();
+  }
+
   void run() {
     // Meshing is background work: below the haptic loop's threads on a shared machine.
     setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);

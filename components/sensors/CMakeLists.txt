@@ -10,7 +10,8 @@ palpate_add_unit_test(sensors.unit test_sensors SOURCES test/test_depth_camera.c
 palpate_add_component(sensors SOURCES depth_camera_component.cpp cloud_player_component.cpp LIBS palpate_sensors_core)
 
 add_executable(palpate_record_clouds tools/record_clouds.cpp)
-target_link_libraries(palpate_record_clouds PRIVATE palpate_sensors_core palpate_base)
+find_package(CLI11 REQUIRED)
+target_link_libraries(palpate_record_clouds PRIVATE palpate_sensors_core palpate_base CLI11::CLI11)
 install(TARGETS palpate_record_clouds RUNTIME DESTINATION bin)
 
 # The player's default recording, rendered at build time (deterministic, seeded): the

@@ -1,7 +1,7 @@
 // palpate_latency_bench: round-trip latency of a 7-joint JointState through palpate's DDS
 // layer and through the same vendor's raw API (no palpate code on the path), in one run.
 //
-//   palpate_latency_bench [--samples N] [--domain D] [--only BACKEND]
+//   palpate_latency_bench [--samples N] [--domain D] [--only BACKEND]   (--help: every option)
 //
 // For each backend (Fast DDS, Cyclone DDS), placement (intra-process: ping and pong share a
 // participant, as components in one container do; inter-process: the pong is a child
@@ -25,6 +25,8 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <palpate/dds/fastdds_qos.hpp>
+
+#include <CLI/CLI.hpp>
 
 #include "raw_cyclone.h"
 
@@ -426,17 +428,16 @@ int main(int argc, char** argv) {
   int domain = 90;
   std::string only;
   std::string single;  // BACKEND:raw|palpate:intra|inter:flat|1khz — one run, no table
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string k = argv[i];
-    if (k == "--samples") samples = std::strtoul(argv[i + 1], nullptr, 10);
-    else if (k == "--domain") domain = std::atoi(argv[i + 1]);
-    else if (k == "--only") only = argv[i + 1];
-    else if (k == "--config") single = argv[i + 1];
-    else {
-      std::cerr << "usage: palpate_latency_bench [--samples N] [--domain D] [--only fastdds|cyclonedds]"
-                   " [--config BACKEND:raw|palpate:intra|inter:flat|1khz]\n";
-      return 2;
-    }
+  CLI::App app{"palpate_latency_bench: JointState round trips through palpate's DDS layer vs the raw vendor APIs"};
+  app.option_defaults()->always_capture_default();
+  app.add_option("--samples", samples, "round trips per row (two runs of half, after a warm-up)")->check(CLI::PositiveNumber);
+  app.add_option("--domain", domain, "DDS domain of the benchmark")->check(CLI::Range(0, 232));
+  app.add_option("--only", only, "one backend only: fastdds | cyclonedds");
+  app.add_option("--config", single, "one run, no table: BACKEND:raw|palpate:intra|inter:flat|1khz (for callgrind)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
   if (!single.empty()) {
     // One configuration, for instruction counting under callgrind (see bench/instructions.sh).

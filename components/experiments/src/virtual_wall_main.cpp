@@ -16,6 +16,8 @@
 #include <palpate/gravity_id.hpp>
 #include <palpate/virtual_wall.hpp>
 
+#include <CLI/CLI.hpp>
+
 #include <unistd.h>
 
 #include <cstdio>
@@ -117,30 +119,20 @@ int main(int argc, char** argv) {
   double rate_hz = 500;
   bool realtime = false, check = false;
   int domain = 33;
-  for (int i = 1; i < argc; ++i) {
-    const std::string k = argv[i];
-    if (k == "--realtime" || k == "--check") {
-      realtime = true;
-      check = check || k == "--check";
-      continue;
-    }
-    if (i + 1 >= argc) {
-      std::cerr << "usage: palpate_virtual_wall [--out DIR] [--rate-hz R] [--gravity FILE]\n";
-      return 2;
-    }
-    if (k == "--out") out = argv[++i];
-    else if (k == "--gravity") gravity_file = argv[++i];
-    else if (k == "--rate-hz") rate_hz = std::atof(argv[++i]);
-    else if (k == "--domain") domain = std::atoi(argv[++i]);
-    else {
-      std::cerr << "unknown option " << k << "\n";
-      return 2;
-    }
+  CLI::App app{"palpate_virtual_wall: the paper's virtual-wall experiment (Table 1), lock-step and over DDS"};
+  app.option_defaults()->always_capture_default();
+  app.add_option("--out", out, "directory for the CSV, the plot and the identified parameters");
+  app.add_option("--gravity", gravity_file, "gravity parameters to use (default: identify them first)");
+  app.add_option("--rate-hz", rate_hz, "control rate, Hz")->check(CLI::Range(50.0, 20000.0));
+  app.add_option("--domain", domain, "DDS domain of the real-time graph")->check(CLI::Range(0, 232));
+  app.add_flag("--realtime", realtime, "also run the experiment as a component graph over loopback DDS");
+  app.add_flag("--check", check, "--realtime, and exit 1 unless it agrees with the lock-step run");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
-  if (!(rate_hz >= 50 && rate_hz <= 20000)) {
-    std::cerr << "--rate-hz must be in [50, 20000]\n";
-    return 2;
-  }
+  realtime = realtime || check;
   try {
     const robot::Model model = robot::Model::from_urdf_file(palpate::data_dir() + "/config/mtm.urdf",
                                                             "MTMR_base", "MTMR_tool");

@@ -12,6 +12,8 @@
 #include <palpate/depth_camera.hpp>
 #include <palpate/geometry/scene_io.hpp>
 
+#include <CLI/CLI.hpp>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -30,38 +32,37 @@ int main(int argc, char** argv) {
   m.height = 120;
   m.fx = m.fy = 131.25;
   Eigen::Vector3d xyz(0, 0, -0.02), rpy(M_PI, 0, 0);
-  bool center_set = false;
-  auto need = [&](int i, int n) {
-    if (i + n >= argc) {
-      std::fprintf(stderr, "palpate_record_clouds: %s needs %d value(s)\n", argv[i], n);
-      std::exit(2);
-    }
-  };
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--out") need(i, 1), out = argv[++i];
-    else if (a == "--scene") need(i, 1), scene = argv[++i];
-    else if (a == "--frames") need(i, 1), frames = std::atoi(argv[++i]);
-    else if (a == "--format") need(i, 1), format = argv[++i];
-    else if (a == "--width") need(i, 1), m.width = std::atoi(argv[++i]);
-    else if (a == "--height") need(i, 1), m.height = std::atoi(argv[++i]);
-    else if (a == "--fx") need(i, 1), m.fx = std::atof(argv[++i]);
-    else if (a == "--fy") need(i, 1), m.fy = std::atof(argv[++i]);
-    else if (a == "--cx") need(i, 1), m.cx = std::atof(argv[++i]), center_set = true;
-    else if (a == "--cy") need(i, 1), m.cy = std::atof(argv[++i]), center_set = true;
-    else if (a == "--xyz") need(i, 3), xyz = {std::atof(argv[i + 1]), std::atof(argv[i + 2]), std::atof(argv[i + 3])}, i += 3;
-    else if (a == "--rpy") need(i, 3), rpy = {std::atof(argv[i + 1]), std::atof(argv[i + 2]), std::atof(argv[i + 3])}, i += 3;
-    else if (a == "--noise") need(i, 1), m.noise = std::atoi(argv[++i]) != 0;
-    else if (a == "--dropout") need(i, 1), m.dropout = std::atof(argv[++i]);
-    else if (a == "--rate_hz") need(i, 1), rate_hz = std::atof(argv[++i]);
-    else if (a == "--breathe_m") need(i, 1), breathe_m = std::atof(argv[++i]);
-    else if (a == "--period_s") need(i, 1), period_s = std::atof(argv[++i]);
-    else if (a == "--seed") need(i, 1), seed = std::atoi(argv[++i]);
-    else {
-      std::fprintf(stderr, "palpate_record_clouds: unknown option '%s' (see the header of record_clouds.cpp)\n", a.c_str());
-      return 2;
-    }
+  std::vector<double> xyz_v{xyz.x(), xyz.y(), xyz.z()}, rpy_v{rpy.x(), rpy.y(), rpy.z()};
+  int noise = m.noise ? 1 : 0;
+  CLI::App app{"palpate_record_clouds: the simulated depth camera to PCD/PLY files (for palpate::CloudPlayer)"};
+  app.option_defaults()->always_capture_default();
+  app.add_option("--out", out, "output directory (relative: the working directory)")->required();
+  app.add_option("--scene", scene, "scene file the camera sees");
+  app.add_option("--frames", frames, "clouds to write");
+  app.add_option("--format", format, "pcd | ply")->check(CLI::IsMember({"pcd", "ply"}));
+  app.add_option("--width", m.width, "image width, px");
+  app.add_option("--height", m.height, "image height, px");
+  app.add_option("--fx", m.fx, "focal length x, px");
+  app.add_option("--fy", m.fy, "focal length y, px");
+  app.add_option("--cx", m.cx, "principal point x, px (default: the image centre)");
+  app.add_option("--cy", m.cy, "principal point y, px (default: the image centre)");
+  app.add_option("--xyz", xyz_v, "camera position X_SC in the scene frame, m")->expected(3);
+  app.add_option("--rpy", rpy_v, "camera orientation, rad (roll pitch yaw)")->expected(3);
+  app.add_option("--noise", noise, "depth noise and dropouts: 1 on, 0 off");
+  app.add_option("--dropout", m.dropout, "random dropout fraction");
+  app.add_option("--rate_hz", rate_hz, "frames per second (the time stamps and the breathing)");
+  app.add_option("--breathe_m", breathe_m, "breathing motion amplitude of the scene along z, m");
+  app.add_option("--period_s", period_s, "breathing period, s");
+  app.add_option("--seed", seed, "noise seed");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
+  const bool center_set = app.count("--cx") > 0 || app.count("--cy") > 0;
+  m.noise = noise != 0;
+  xyz = Eigen::Vector3d(xyz_v[0], xyz_v[1], xyz_v[2]);
+  rpy = Eigen::Vector3d(rpy_v[0], rpy_v[1], rpy_v[2]);
   if (out.empty() || frames < 1 || m.width < 2 || m.height < 2 || rate_hz <= 0 || period_s <= 0 ||
       (format != "pcd" && format != "ply")) {
     std::fprintf(stderr, "palpate_record_clouds: need --out DIR, --frames ≥ 1, a size ≥ 2 x 2, --format pcd|ply\n");

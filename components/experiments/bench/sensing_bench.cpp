@@ -17,11 +17,10 @@
 // scene warmed by one query after a contact and swapped in at the next, as the collision
 // component does). Prints the query p50/p99 and the deadline misses of both.
 //
-// usage: palpate_sensing_bench [--quick] [--frames N] [--backend fastdds|cyclonedds]
-//                              [--domain D] [--seconds S] [--bins 1,2,4,8] [--adaptive] [--breathe_m A]
-//                              [--cold]
-// (--cold: swap new scenes in without warming them first, as before)
-// (--adaptive: OrganizedFastMesh's adaptive cut instead of stable_topology's fixed diagonals)
+// usage: palpate_sensing_bench [--quick] [--frames N] [--backend fastdds|cyclonedds] [--domain D]
+//                              [--seconds S] [--bins 1,2,4,8] [--adaptive] [--breathe_m A] [--cold]
+// (--help explains each and shows its default)
+#include <palpate/base/data_path.hpp>
 #include <palpate/depth_camera.hpp>
 #include <palpate/dds/participant.hpp>
 #include <palpate/dds/subscription.hpp>
@@ -30,6 +29,9 @@
 #include <palpate/pose_msgs.hpp>
 #include <palpate/collision/spr_query.hpp>
 #include <palpate/geometry/scene_io.hpp>
+#include <palpate/process_settings.hpp>
+
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -42,7 +44,6 @@
 #include <sstream>
 #include <thread>
 
-#include <malloc.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <time.h>
@@ -123,32 +124,28 @@ int main(int argc, char** argv) {
   std::string backend = "fastdds", bins = "1,2,4,8";
   bool stable = true, warm = true;  // warm: --cold only drops the warmed row's warming
   double breathe_m = 0.0015;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--quick") frames = 10, seconds = 3;
-    else if (a == "--frames" && i + 1 < argc) frames = std::max(2, std::atoi(argv[++i]));
-    else if (a == "--seconds" && i + 1 < argc) seconds = std::atof(argv[++i]);
-    else if (a == "--backend" && i + 1 < argc) backend = argv[++i];
-    else if (a == "--domain" && i + 1 < argc) domain = std::atoi(argv[++i]);
-    else if (a == "--bins" && i + 1 < argc) bins = argv[++i];
-    else if (a == "--adaptive") stable = false;
-    else if (a == "--cold") warm = false;
-    else if (a == "--breathe_m" && i + 1 < argc) breathe_m = std::atof(argv[++i]);
-    else {
-      std::fprintf(stderr, "usage: palpate_sensing_bench [--quick] [--frames N] [--backend fastdds|cyclonedds] "
-                           "[--domain D] [--seconds S] [--bins 1,2,4,8] [--adaptive] [--breathe_m A] [--cold]\n");
-      return 2;
-    }
+  bool quick = false, adaptive = false, cold = false;
+  CLI::App app{"palpate_sensing_bench: depth frame → geometry in the haptic loop per stage; live-mesh swaps vs the query"};
+  app.option_defaults()->always_capture_default();
+  app.add_flag("--quick", quick, "10 frames and 3 s per query row");
+  app.add_option("--frames", frames, "frames per bin size")->check(CLI::Range(2, 100000));
+  app.add_option("--seconds", seconds, "seconds per query row")->check(CLI::PositiveNumber);
+  app.add_option("--backend", backend, "DDS vendor of both hops")->check(CLI::IsMember({"fastdds", "cyclonedds"}));
+  app.add_option("--domain", domain, "DDS domain")->check(CLI::Range(0, 232));
+  app.add_option("--bins", bins, "bin sizes (bin_px), comma-separated");
+  app.add_flag("--adaptive", adaptive, "OrganizedFastMesh's adaptive cut instead of stable_topology's fixed diagonals");
+  app.add_flag("--cold", cold, "swap new scenes in without warming them first");
+  app.add_option("--breathe_m", breathe_m, "camera motion amplitude along its axis, m");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
-  if (backend != "fastdds" && backend != "cyclonedds") {
-    std::fprintf(stderr, "palpate_sensing_bench: unknown backend '%s' (fastdds or cyclonedds)\n", backend.c_str());
-    return 2;
-  }
-  // As the collision component does: keep big freed blocks in the heap (see there).
-  mallopt(M_MMAP_THRESHOLD, 64 << 20);
-  mallopt(M_TRIM_THRESHOLD, 256 << 20);
-  const std::string root = PALPATE_SOURCE_DIR;
-  const auto file_parts = collision::load_scene_file(root + "/config/scenes/default.yaml", root);
+  if (quick) frames = 10, seconds = 3;
+  stable = !adaptive;
+  warm = !cold;
+  apply_process_settings();  // as the container does for the graph's processes
+  const auto file_parts = collision::load_scene_file(data_dir() + "/config/scenes/default.yaml", data_dir());
   sensors::CameraModel cam;  // 640 × 480, f 525 px: the camera component's default
   sensors::DepthCamera camera(collision::merge(file_parts), cam, 7);
   // The camera component's default pose: 0.11 m above the organ's top, looking down.

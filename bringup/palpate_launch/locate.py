@@ -5,8 +5,7 @@ The launcher lives in bringup/, either in a checkout or installed under
 
     checkout   ROOT/bringup/launch                  data root ROOT
                container: ROOT/install/palpate/lib/palpate/palpate_container,
-                          else ROOT/build/palpate/components/container/palpate_container,
-                          else ROOT/build/palpate/palpate_container
+                          else ROOT/build/palpate/components/container/palpate_container
     install    PREFIX/share/palpate/bringup/launch  data root PREFIX/share/palpate
                container: PREFIX/lib/palpate/palpate_container
 
@@ -42,8 +41,7 @@ def default_containers(root):
         prefix = os.path.dirname(os.path.dirname(os.path.abspath(root)))
         return [os.path.join(prefix, "lib", "palpate", CONTAINER_NAME)]
     return [os.path.join(root, "install", "palpate", "lib", "palpate", CONTAINER_NAME),
-            os.path.join(root, "build", "palpate", "components", "container", CONTAINER_NAME),
-            os.path.join(root, "build", "palpate", CONTAINER_NAME)]
+            os.path.join(root, "build", "palpate", "components", "container", CONTAINER_NAME)]
 
 
 def _executable(path):

@@ -607,17 +607,13 @@ class PackageTest(unittest.TestCase):
                                executable=True)
         built = self.touch("checkout", "build", "palpate", "components", "container", "palpate_container",
                            executable=True)
-        flat = self.touch("checkout", "build", "palpate", "palpate_container", executable=True)
         self.assertEqual(locate.find_container(environ={}, root=root), installed)
         os.unlink(installed)
         self.assertEqual(locate.find_container(environ={}, root=root), built)
-        os.unlink(built)
-        self.assertEqual(locate.find_container(environ={}, root=root), flat)
-        os.chmod(flat, 0o644)   # not executable: not a container
+        os.chmod(built, 0o644)   # not executable: not a container
         with self.assertRaises(ConfigError) as raised:
             locate.find_container(environ={}, root=root)
-        for tried in (installed, built, flat):
-            self.assertIn(tried, str(raised.exception))
+        self.assertIn("tried %s, %s." % (installed, built), str(raised.exception))
 
     def test_data_root_and_container_in_an_install(self):
         share = os.path.join(self.dir, "prefix", "share", "palpate")

@@ -87,3 +87,10 @@ set_tests_properties(graph.docs_tables PROPERTIES TIMEOUT 180)
 
 palpate_add_component_test(perception.component test_perception_component perception/test_perception_component.cpp)
 target_link_libraries(test_perception_component PRIVATE palpate_perception_core)
+
+# The install stands on its own: a copy of it runs the closed loop with the checkout's data
+# and the original install hidden (a mount namespace of the test's own).
+add_test(NAME install.relocated
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/install/test_relocated_install.py
+                 ${CMAKE_INSTALL_PREFIX} ${PROJECT_SOURCE_DIR})
+set_tests_properties(install.relocated PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)

@@ -16,7 +16,7 @@
 #include <palpate/dds/qos.hpp>
 #include <palpate/dds/subscription.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/pose_msgs.hpp>
+#include <palpate/framework/pose_msgs.hpp>
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Geometry>

@@ -10,12 +10,12 @@
 // the query thread. /palpate/scene is re-announced at most once a second.
 #include <palpate/base/data_path.hpp>
 #include <palpate/collision/live_scene.hpp>
-#include <palpate/component.hpp>
+#include <palpate/framework/component.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/pose_msgs.hpp>
+#include <palpate/framework/pose_msgs.hpp>
 #include <palpate/geometry/scene_io.hpp>
-#include <palpate/stamp.hpp>
-#include <palpate/latency_window.hpp>
+#include <palpate/framework/stamp.hpp>
+#include <palpate/framework/latency_window.hpp>
 
 #include <atomic>
 #include <chrono>

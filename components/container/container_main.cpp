@@ -14,10 +14,10 @@
 #include "process_spec.hpp"
 
 #include <palpate/base/data_path.hpp>
-#include <palpate/component.hpp>
+#include <palpate/framework/component.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/process_settings.hpp>
-#include <palpate/stamp.hpp>
+#include <palpate/framework/process_settings.hpp>
+#include <palpate/framework/stamp.hpp>
 
 #include <CLI/CLI.hpp>
 

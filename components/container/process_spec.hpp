@@ -9,7 +9,7 @@
 //   qos_overrides: {topic: profile}
 #pragma once
 
-#include <palpate/component.hpp>
+#include <palpate/framework/component.hpp>
 
 #include <yaml-cpp/yaml.h>
 

@@ -1,13 +1,12 @@
 // palpate::JointStateRelay — republishes joint states, keeping their stamps, and measures
 // the age of each sample (now − header.stamp) on arrival.
 //
-//   input   input   /MTMR/measured_js          sensor_msgs/JointState  (profile "loop")
-//   output  output  /relay/MTMR/measured_js    sensor_msgs/JointState  (profile "loop")
-//   rate    event-driven: one output per input, on the receive thread
-#include <palpate/component.hpp>
-#include <palpate/latency_window.hpp>
+// Ports: `palpate_container --describe palpate::JointStateRelay`. Event-driven: one output
+// per input, on the receive thread.
+#include <palpate/framework/component.hpp>
+#include <palpate/framework/latency_window.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/stamp.hpp>
+#include <palpate/framework/stamp.hpp>
 
 namespace palpate {
 

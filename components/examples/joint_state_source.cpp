@@ -1,14 +1,13 @@
 // palpate::JointStateSource — a simulated arm's joint-state stream, for trying a graph.
 //
-//   output  joint_states  /MTMR/measured_js  sensor_msgs/JointState   (profile "loop")
-//   rate    rate_hz (default 1000 Hz), from the update thread
-//   params  rate_hz [Hz], joints, amplitude [rad], frequency [Hz], frame_id
+// Ports and parameters: `palpate_container --describe palpate::JointStateSource`. rate_hz
+// (default 1000 Hz), from the update thread.
 //
 // Joint i follows q_i(t) = amplitude · sin(2π · frequency · t + i); velocity is its
 // derivative. The stamp is the time of the sample, so downstream latency is measurable.
-#include <palpate/component.hpp>
+#include <palpate/framework/component.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/stamp.hpp>
+#include <palpate/framework/stamp.hpp>
 
 #include <cmath>
 

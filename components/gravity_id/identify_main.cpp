@@ -8,8 +8,8 @@
 // palpate's mtm_sim, or a real dVRK MTM — with the same procedure code.
 #include <palpate/base/data_path.hpp>
 #include <palpate/dds/participant.hpp>
-#include <palpate/gravity_id.hpp>
-#include <palpate/mtm_plant.hpp>
+#include <palpate/gravity_id/gravity_id.hpp>
+#include <palpate/sim/mtm_plant.hpp>
 #include <palpate/msgs.hpp>
 
 #include <CLI/CLI.hpp>

@@ -11,14 +11,14 @@
 // is the whole haptic loop: from the MTM sample a contact was computed from (its stamp has
 // travelled MTM → teleop → PSM → collision) to the effort command that uses it; without
 // contacts (fixture mode) it is this component's own sample-to-command time.
-#include <palpate/component.hpp>
-#include <palpate/gravity_id.hpp>
-#include <palpate/haptic_input.hpp>
-#include <palpate/latency_window.hpp>
+#include <palpate/framework/component.hpp>
+#include <palpate/gravity_id/gravity_id.hpp>
+#include <palpate/control/haptic_input.hpp>
+#include <palpate/framework/latency_window.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/pose_msgs.hpp>
-#include <palpate/stamp.hpp>
-#include <palpate/stiffness_controller.hpp>
+#include <palpate/framework/pose_msgs.hpp>
+#include <palpate/framework/stamp.hpp>
+#include <palpate/control/stiffness_controller.hpp>
 
 #include <memory>
 
@@ -41,10 +41,8 @@ class MtmControl : public Component {
     mode_ = params().declare_string("mode", "servo_jf", "servo_jf: joint efforts incl. gravity; servo_cf: wrench only",
                                     {"servo_jf", "servo_cf"});
     control::ControllerParams cp;
-    const auto K = params().declare_list("K", {400, 400, 400}, "N/m", 0, 5000, "diagonal stiffness");
-    const auto B = params().declare_list("B", {0, 0, 0}, "N·s/m", 0, 100, "diagonal damping");
-    cp.K = Eigen::Vector3d(K[0], K[1], K[2]);
-    cp.B = Eigen::Vector3d(B[0], B[1], B[2]);
+    cp.K = params().declare_vector3("K", Eigen::Vector3d::Constant(400), "N/m", 0, 5000, "diagonal stiffness");
+    cp.B = params().declare_vector3("B", Eigen::Vector3d::Zero(), "N·s/m", 0, 100, "diagonal damping");
     cp.first_three_joints = params().declare_bool("first_three_joints", true, "haptic force through joints 1-3 only (the paper)");
     cp.max_force = params().declare("max_force", 6, "N", 0.1, 20, "haptic force saturation");
     cp.max_force_rate = params().declare("max_force_rate", 400, "N/s", 1, 100000, "haptic force rate limit");
@@ -52,8 +50,8 @@ class MtmControl : public Component {
     cp.fade_s = params().declare("fade_s", 0.1, "s", 0.001, 5, "fade time of stale or bad input");
     const std::string fixture = params().declare_string("fixture", "none", "virtual fixture in M instead of contacts",
                                                         {"none", "plane"});
-    const auto p0 = params().declare_list("plane_point", {0, -0.385, 0}, "m", -2, 2, "a point of the plane, in M");
-    const auto nrm = params().declare_list("plane_normal", {0, 1, 0}, "", -1, 1, "normal to the free side, in M");
+    const Eigen::Vector3d p_MoW_M = params().declare_vector3("plane_point", {0, -0.385, 0}, "m", -2, 2, "a point of the plane, in M");
+    const Eigen::Vector3d n_M = params().declare_vector3("plane_normal", Eigen::Vector3d::UnitY(), "", -1, 1, "normal to the free side, in M");
     cp.R_MS = params().declare_rotation("R_MS", Eigen::Matrix3d::Identity(), "rotation of S in M");
 
     model_ = std::make_unique<robot::Model>(robot::Model::from_urdf_file(urdf, arm + "_base", arm + "_tool"));
@@ -68,9 +66,8 @@ class MtmControl : public Component {
     if (cp.gravity_compensation) pi = gravity_id::read_parameters(gravity_file, *model_);
     controller_ = std::make_unique<control::StiffnessController>(*model_, pi, cp);
     use_fixture_ = fixture == "plane";
-    const Eigen::Vector3d n_M(nrm[0], nrm[1], nrm[2]);
     if (use_fixture_ && n_M.norm() < 1e-6) throw ParameterError(context().name + ": plane_normal is zero");
-    wall_ = control::PlaneFixture{Eigen::Vector3d(p0[0], p0[1], p0[2]), n_M.normalized()};
+    wall_ = control::PlaneFixture{p_MoW_M, n_M.normalized()};
     q_ = Eigen::VectorXd::Zero(n);
     qd_ = Eigen::VectorXd::Zero(n);
     data_ = std::make_unique<robot::Data>(*model_);

@@ -6,12 +6,12 @@
 // publishes measured_js (q, q̇, applied effort) and measured_cp (X_MH in MTMR_base).
 // Which command applies, and the watchdog, is sim::CommandArbiter; rejected commands are
 // counted in the status' last_error.
-#include <palpate/command_arbiter.hpp>
-#include <palpate/component.hpp>
-#include <palpate/mtm_plant.hpp>
+#include <palpate/sim/command_arbiter.hpp>
+#include <palpate/framework/component.hpp>
+#include <palpate/sim/mtm_plant.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/pose_msgs.hpp>
-#include <palpate/stamp.hpp>
+#include <palpate/framework/pose_msgs.hpp>
+#include <palpate/framework/stamp.hpp>
 
 #include <cstdio>
 #include <memory>

@@ -11,13 +11,13 @@
 // status latency is cloud stamp → mesh published; last_error also reports the stage times.
 // Perception is not on the haptic loop: it allocates freely (the collision component swaps
 // the mesh in off its query path).
-#include <palpate/component.hpp>
-#include <palpate/latency_window.hpp>
+#include <palpate/framework/component.hpp>
+#include <palpate/framework/latency_window.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/point_cloud.hpp>
-#include <palpate/pose_msgs.hpp>
+#include <palpate/perception/point_cloud.hpp>
+#include <palpate/framework/pose_msgs.hpp>
 #include <palpate/geometry/scene_io.hpp>
-#include <palpate/stamp.hpp>
+#include <palpate/framework/stamp.hpp>
 
 #include <Eigen/Geometry>
 
@@ -47,13 +47,12 @@ class PerceptionComponent : public Component {
   void on_configure() override {
     mesh_id_ = params().declare_string("mesh_id", "sensed", "SceneMesh id (replaces the previous mesh of that id)");
     frame_id_ = params().declare_string("frame_id", "PSM1_base", "scene frame S the sensor pose is given in");
-    const auto xyz = params().declare_list("sensor_xyz", {0, 0, 0}, "m", -10, 10, "sensor position in S");
-    const auto rpy = params().declare_list("sensor_rpy", {0, 0, 0}, "rad", -7, 7, "sensor orientation in S (roll, pitch, yaw)");
+    const Eigen::Vector3d p_SoC_S = params().declare_vector3("sensor_xyz", Eigen::Vector3d::Zero(), "m", -10, 10, "sensor position in S");
+    const Eigen::Vector3d rpy_SC = params().declare_vector3("sensor_rpy", Eigen::Vector3d::Zero(), "rad", -7, 7,
+                                                            "sensor orientation in S (roll, pitch, yaw)");
     o_.crop = params().declare_bool("crop", false, "keep only points inside the crop box (sensor frame)");
-    const auto lo = params().declare_list("crop_min", {-1, -1, 0}, "m", -100, 100, "crop box minimum");
-    const auto hi = params().declare_list("crop_max", {1, 1, 2}, "m", -100, 100, "crop box maximum");
-    o_.crop_min = Eigen::Vector3f(lo[0], lo[1], lo[2]);
-    o_.crop_max = Eigen::Vector3f(hi[0], hi[1], hi[2]);
+    o_.crop_min = params().declare_vector3("crop_min", {-1, -1, 0}, "m", -100, 100, "crop box minimum").cast<float>();
+    o_.crop_max = params().declare_vector3("crop_max", {1, 1, 2}, "m", -100, 100, "crop box maximum").cast<float>();
     o_.voxel_m = params().declare("voxel_m", 0.0, "m", 0, 0.1, "unorganized clouds: voxel grid leaf (0 = off)");
     o_.outlier_k = params().declare_int("outlier_k", 0, "", 0, 100, "unorganized clouds: outlier removal neighbours (0 = off)");
     o_.outlier_std = params().declare("outlier_std", 1.0, "", 0.1, 10, "outlier removal threshold (standard deviations)");
@@ -65,7 +64,7 @@ class PerceptionComponent : public Component {
     o_.smooth_max_jump_m = params().declare("smooth_max_jump_m", 0.005, "m", 0, 1, "depth smoothing: neighbours within this depth");
     o_.max_edge_m = params().declare("max_edge_m", 0.01, "m", 0, 1, "organized clouds: longest triangle edge (depth jumps)");
     o_.greedy_radius_m = params().declare("greedy_radius_m", 0.01, "m", 0.0005, 0.5, "unorganized clouds: greedy projection radius");
-    X_SC_ = collision::pose_from_xyz_rpy(Eigen::Vector3d(xyz[0], xyz[1], xyz[2]), Eigen::Vector3d(rpy[0], rpy[1], rpy[2]));
+    X_SC_ = geometry::pose_from_xyz_rpy(p_SoC_S, rpy_SC);
     mesh_pub_ = make_publisher<SceneMesh>("scene_mesh", "/palpate/scene_mesh", "scene");
     cloud_sub_ = make_subscription<PointCloud2>(
         "cloud", "/camera/depth/points", "sensor_data",
@@ -134,7 +133,7 @@ class PerceptionComponent : public Component {
   void process(const PointCloud2& c) {
     const perception::CloudView v = perception::view_of(c);
     perception::StageTimes t;
-    collision::TriangleMesh mesh;
+    geometry::TriangleMesh mesh;
     try {
       const perception::XyzLayout layout = perception::check_layout(v);
       perception::extract_xyz(v, layout, points_);

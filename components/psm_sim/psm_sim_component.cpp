@@ -1,24 +1,18 @@
 // palpate::PsmSim — the simulated patient-side manipulator.
 //
-//   input   servo_cp         /PSM1/servo_cp          geometry_msgs/PoseStamped X_ST in PSM1_base (profile "command_reliable")
-//   input   servo_jp         /PSM1/servo_jp          sensor_msgs/JointState positions          (profile "command_reliable")
-//   output  measured_js      /PSM1/measured_js       sensor_msgs/JointState                    (profile "loop")
-//   output  measured_cp      /PSM1/measured_cp       geometry_msgs/PoseStamped, frame PSM1_base (profile "loop")
-//   output  measured_cv      /PSM1/measured_cv       geometry_msgs/TwistStamped [v; ω] in PSM1_base (profile "loop")
-//   output  operating_state  /PSM1/operating_state   crtk_msgs/OperatingState, 10 Hz            (profile "status")
-//   rate    rate_hz (default 1000 Hz); each update: latest command → IK (servo_cp) or target
-//           (servo_jp), then one servo step
-//   params  urdf, arm, rate_hz [Hz], q_start [rad, m], time_constant_s [s]
+// Ports and parameters: `palpate_container --describe palpate::PsmSim` (printed from the
+// declarations below). rate_hz (default 1000 Hz) on the update thread; each update: latest
+// command → IK (servo_cp) or target (servo_jp), then one servo step; operating_state at 10 Hz.
 //
 // The state messages carry the stamp of the command being tracked (so latency along the
 // loop MTM sample → teleop → PSM → contact → effort is measurable from stamps), or the
 // current time before any command. Unreachable or out-of-limit commands are clamped —
 // the servo never jumps — and counted in the status' last_error.
-#include <palpate/component.hpp>
+#include <palpate/framework/component.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/pose_msgs.hpp>
-#include <palpate/stamp.hpp>
-#include <palpate/psm_arm.hpp>
+#include <palpate/framework/pose_msgs.hpp>
+#include <palpate/framework/stamp.hpp>
+#include <palpate/sim/psm_arm.hpp>
 
 #include <memory>
 

@@ -3,20 +3,17 @@
 // on recorded data. Just another publisher of the sensor topic: swapping it for a camera
 // (or back) is a change of launch file.
 //
-//   output  points  /camera/depth/points  sensor_msgs/PointCloud2 (profile "sensor_data"), each
-//                   file's own layout (fields, offsets, organized width × height), stamped
-//                   when published, frame `frame_id`
-//   rate    rate_hz (default 10) on the component's update thread
-//   params  files (a .pcd/.ply file or a directory, relative to the repository; default the
-//           recording organ_breathing rendered at build time), rate_hz,
-//           loop (start again after the last file), frame_id
+// Ports and parameters: `palpate_container --describe palpate::CloudPlayer` (printed from the
+// declarations below). Each file keeps its own layout (fields, offsets, organized width ×
+// height), stamped when published; by default the recording organ_breathing rendered at build
+// time and installed under share/palpate/recordings.
 //
 // Every file is read and checked when the component is configured, so a bad recording is
 // a configuration error naming the file, not a surprise mid-run.
-#include <palpate/cloud_files.hpp>
-#include <palpate/component.hpp>
+#include <palpate/sensors/cloud_files.hpp>
+#include <palpate/framework/component.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/stamp.hpp>
+#include <palpate/framework/stamp.hpp>
 
 namespace palpate {
 

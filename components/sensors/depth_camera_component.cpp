@@ -3,20 +3,16 @@
 // realistic data with no hardware. Just a publisher of PointCloud2: any real driver that
 // publishes the same topic replaces it.
 //
-//   output  points  /camera/depth/points  sensor_msgs/PointCloud2 (profile "sensor_data"),
-//                   organized width × height, fields x, y, z FLOAT32 (point_step 12), frame
-//                   `frame_id` (x right, y down, z forward), NaN where there is no return
-//   rate    rate_hz (default 30) on the component's update thread
-//   params  scene (file, relative to the repository), width, height, fx, fy, cx, cy [px],
-//           xyz [m], rpy [rad] (camera pose X_SC in the scene frame), noise, sigma0_m,
-//           sigma2_per_m, cos_grazing, dropout, seed, frame_id
+// Ports and parameters: `palpate_container --describe palpate::DepthCameraSim` (printed from
+// the declarations below). Organized width × height, fields x, y, z FLOAT32 (point_step 12) in
+// the camera frame (x right, y down, z forward), NaN where there is no return.
 #include <palpate/base/data_path.hpp>
-#include <palpate/component.hpp>
-#include <palpate/depth_camera.hpp>
+#include <palpate/framework/component.hpp>
+#include <palpate/sensors/depth_camera.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/point_cloud.hpp>
+#include <palpate/perception/point_cloud.hpp>
 #include <palpate/geometry/scene_io.hpp>
-#include <palpate/stamp.hpp>
+#include <palpate/framework/stamp.hpp>
 
 #include <cstring>
 
@@ -45,13 +41,13 @@ class DepthCameraSim : public Component {
     m.cos_grazing = params().declare("cos_grazing", 0.17, "", 0, 1, "no return below this cos of the incidence angle");
     m.dropout = params().declare("dropout", 0.002, "", 0, 1, "random dropout fraction");
     const int seed = params().declare_int("seed", 1, "", 0, 1 << 30, "noise seed");
-    const auto xyz = params().declare_list("xyz", {0, 0, -0.02}, "m", -10, 10, "camera position in the scene frame");
-    const auto rpy = params().declare_list("rpy", {M_PI, 0, 0}, "rad", -7, 7, "camera orientation (default: looking down −z)");
+    const Eigen::Vector3d p_SoC_S = params().declare_vector3("xyz", {0, 0, -0.02}, "m", -10, 10, "camera position in the scene frame S");
+    const Eigen::Vector3d rpy_SC = params().declare_vector3("rpy", {M_PI, 0, 0}, "rad", -7, 7, "camera orientation (default: looking down −z)");
     const std::string frame = params().declare_string("frame_id", "camera", "the cloud's frame");
-    X_SC_ = collision::pose_from_xyz_rpy(Eigen::Vector3d(xyz[0], xyz[1], xyz[2]), Eigen::Vector3d(rpy[0], rpy[1], rpy[2]));
+    X_SC_ = geometry::pose_from_xyz_rpy(p_SoC_S, rpy_SC);
     try {
-      const auto parts = collision::load_scene_file(scene, data_dir());
-      camera_ = std::make_unique<sensors::DepthCamera>(collision::merge(parts), m, static_cast<uint32_t>(seed));
+      const auto parts = geometry::load_scene_file(scene, data_dir());
+      camera_ = std::make_unique<sensors::DepthCamera>(geometry::merge(parts), m, static_cast<uint32_t>(seed));
     } catch (const std::exception& e) {
       throw ParameterError(context().name + ": scene: " + e.what());
     }

@@ -3,10 +3,10 @@
 // Ports and parameters: `palpate_container --describe palpate::Teleop` (printed from the
 // declarations below). Event-driven: one X_ST command per MTM pose X_MH, on the receive
 // thread, carrying the MTM sample's stamp. The clutch/engage decision is teleop::Teleop::step.
-#include <palpate/component.hpp>
+#include <palpate/framework/component.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/pose_msgs.hpp>
-#include <palpate/teleop.hpp>
+#include <palpate/framework/pose_msgs.hpp>
+#include <palpate/teleop/teleop.hpp>
 
 #include <memory>
 

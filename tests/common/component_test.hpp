@@ -4,7 +4,7 @@
 #pragma once
 
 #include <palpate/base/data_path.hpp>
-#include <palpate/component.hpp>
+#include <palpate/framework/component.hpp>
 
 #include <map>
 #include <memory>

@@ -1,10 +1,10 @@
 // mtm_sim and mtm_control as components over loopback DDS: the watchdog, malformed commands,
 // and the controller's output contract (one command per arm sample, carrying its stamp).
 #include <palpate/base/data_path.hpp>
-#include <palpate/component.hpp>
-#include <palpate/gravity_id.hpp>
+#include <palpate/framework/component.hpp>
+#include <palpate/gravity_id/gravity_id.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/robot_model.hpp>
+#include <palpate/robot/robot_model.hpp>
 
 #include "alloc_counter.hpp"
 #include "component_test.hpp"

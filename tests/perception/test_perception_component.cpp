@@ -2,10 +2,10 @@
 // SceneMesh the collision component uses (contact depth and normal as the plane's);
 // malformed clouds of each kind are rejected, counted and named, and the pipeline keeps
 // going with the next good cloud.
-#include <palpate/component.hpp>
+#include <palpate/framework/component.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/point_cloud.hpp>
-#include <palpate/stamp.hpp>
+#include <palpate/perception/point_cloud.hpp>
+#include <palpate/framework/stamp.hpp>
 
 #include "component_test.hpp"
 

@@ -1,9 +1,9 @@
 // palpate::Collision as a component over loopback DDS: scene meshes arriving on the
 // SceneMesh topic (add, reject malformed, replace by revision, remove), ContactState per PSM
 // pose carrying that pose's stamp, and a bad scene file named in the configuration error.
-#include <palpate/component.hpp>
+#include <palpate/framework/component.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/stamp.hpp>
+#include <palpate/framework/stamp.hpp>
 
 #include "component_test.hpp"
 

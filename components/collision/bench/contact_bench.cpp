@@ -16,6 +16,8 @@
 
 #include <palpate/geometry/test_surfaces.hpp>
 
+#include <CLI/CLI.hpp>
+
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -372,25 +374,19 @@ void check(const Targets (&t)[2], bool quick, Output& out) {
   out(fmt("| query p99 ≤ 50 µs at 100k triangles | %s | %s |\n\n", p99(t[1]).c_str(), p99(t[0]).c_str()));
 }
 
-int usage(const char* argv0, int status) {
-  (status ? std::cerr : std::cout) << "usage: " << argv0
-                                   << " [--quick] [--out FILE]\n"
-                                      "  --quick     only the 2 and 5 mm meshes and sphere sizes up to 100k (smoke run)\n"
-                                      "  --out FILE  also write the markdown tables to FILE\n";
-  return status;
-}
 
 }  // namespace
 
 int main(int argc, char** argv) {
   bool quick = false;
   std::string out_path;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--quick") quick = true;
-    else if (a == "--out" && i + 1 < argc) out_path = argv[++i];
-    else if (a == "--help" || a == "-h") return usage(argv[0], 0);
-    else return usage(argv[0], 2);
+  CLI::App app{"palpate_contact_bench: fidelity and query time of the contact strategies on meshed analytic surfaces"};
+  app.add_flag("--quick", quick, "only the 2 and 5 mm meshes and sphere sizes up to 100k (smoke run)");
+  app.add_option("--out", out_path, "also write the markdown tables to FILE");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
   }
   try {
     // Open --out first: a bad path fails now, not after minutes of measuring.

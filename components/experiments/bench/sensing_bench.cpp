@@ -21,15 +21,15 @@
 //                              [--seconds S] [--bins 1,2,4,8] [--adaptive] [--breathe_m A] [--cold]
 // (--help explains each and shows its default)
 #include <palpate/base/data_path.hpp>
-#include <palpate/depth_camera.hpp>
+#include <palpate/sensors/depth_camera.hpp>
 #include <palpate/dds/participant.hpp>
 #include <palpate/dds/subscription.hpp>
 #include <palpate/msgs.hpp>
-#include <palpate/point_cloud.hpp>
-#include <palpate/pose_msgs.hpp>
+#include <palpate/perception/point_cloud.hpp>
+#include <palpate/framework/pose_msgs.hpp>
 #include <palpate/collision/spr_query.hpp>
 #include <palpate/geometry/scene_io.hpp>
-#include <palpate/process_settings.hpp>
+#include <palpate/framework/process_settings.hpp>
 
 #include <CLI/CLI.hpp>
 
@@ -99,8 +99,8 @@ class Hop {
   uint64_t count_ = 0;
 };
 
-collision::ScenePart to_part(const SceneMesh& m, const Eigen::Isometry3d& X_SC) {
-  collision::ScenePart p;
+geometry::ScenePart to_part(const SceneMesh& m, const Eigen::Isometry3d& X_SC) {
+  geometry::ScenePart p;
   p.id = m.id();
   p.X_SK = X_SC;
   from_msg(m.mesh(), p.mesh.vertices, p.mesh.triangles);
@@ -145,11 +145,11 @@ int main(int argc, char** argv) {
   stable = !adaptive;
   warm = !cold;
   apply_process_settings();  // as the container does for the graph's processes
-  const auto file_parts = collision::load_scene_file(data_dir() + "/config/scenes/default.yaml", data_dir());
+  const auto file_parts = geometry::load_scene_file(data_dir() + "/config/scenes/default.yaml", data_dir());
   sensors::CameraModel cam;  // 640 × 480, f 525 px: the camera component's default
-  sensors::DepthCamera camera(collision::merge(file_parts), cam, 7);
+  sensors::DepthCamera camera(geometry::merge(file_parts), cam, 7);
   // The camera component's default pose: 0.11 m above the organ's top, looking down.
-  const Eigen::Isometry3d X_SC = collision::pose_from_xyz_rpy(Eigen::Vector3d(0, 0, -0.02), Eigen::Vector3d(M_PI, 0, 0));
+  const Eigen::Isometry3d X_SC = geometry::pose_from_xyz_rpy(Eigen::Vector3d(0, 0, -0.02), Eigen::Vector3d(M_PI, 0, 0));
 
   dds::ParticipantOptions o;
   o.backend = backend == "fastdds" ? dds::Backend::fast_dds : dds::Backend::cyclone_dds;
@@ -176,7 +176,7 @@ int main(int argc, char** argv) {
   perception::set_float32_layout(cloud_msg, {"x", "y", "z"}, cam.width, cam.height);
   std::vector<float> xyz;
   pcl::PointCloud<pcl::PointXYZ> points;
-  std::vector<collision::TriangleMesh> swap_meshes;  // part 2's frames (the largest bin ≤ 4)
+  std::vector<geometry::TriangleMesh> swap_meshes;  // part 2's frames (the largest bin ≤ 4)
   int swap_bin = 0;
   std::stringstream list(bins);
   for (std::string item; std::getline(list, item, ',');) {
@@ -194,7 +194,7 @@ int main(int argc, char** argv) {
     std::vector<int> no_part;
     size_t triangles = 0;
     int refits = 0;
-    std::vector<collision::TriangleMesh> kept;
+    std::vector<geometry::TriangleMesh> kept;
     // The first frames of a configuration grow the heap and PCL's buffers (page faults, up to
     // 100 ms here): warm-up, not counted.
     const int warmup = bin == 1 ? 1 : 3;
@@ -216,7 +216,7 @@ int main(int argc, char** argv) {
       perception::extract_xyz(v, perception::check_layout(v), points);
       st[2].s.push_back(now_s() - t);
       perception::StageTimes times;
-      const collision::TriangleMesh mesh = perception::mesh_cloud(points, mo, &times);
+      const geometry::TriangleMesh mesh = perception::mesh_cloud(points, mo, &times);
       st[3].s.push_back(times.filter_s), st[4].s.push_back(times.mesh_s), st[5].s.push_back(times.clean_s);
       t = now_s();
       SceneMesh out, in;
@@ -232,8 +232,8 @@ int main(int argc, char** argv) {
       st[6].s.push_back(t_hop - t);
       // Collision's builder (its scene is the sensed mesh alone, as in the sensed graph);
       // refit when only the vertices moved.
-      std::vector<collision::ScenePart> parts{to_part(in, X_SC)};
-      collision::TriangleMesh merged = collision::merge(parts);
+      std::vector<geometry::ScenePart> parts{to_part(in, X_SC)};
+      geometry::TriangleMesh merged = geometry::merge(parts);
       Built b;
       if (current && current->same_topology(merged)) {
         b.model = std::make_unique<collision::SceneModel>(*current, std::move(merged.vertices));
@@ -306,7 +306,7 @@ int main(int argc, char** argv) {
         const auto next_frame = std::chrono::steady_clock::now() + std::chrono::microseconds(33333);
         delete retired.exchange(nullptr);
         if (with_swaps) {
-          const collision::TriangleMesh& m = swap_meshes[k % swap_meshes.size()];
+          const geometry::TriangleMesh& m = swap_meshes[k % swap_meshes.size()];
           auto b = std::make_unique<Built>();
           if (first.same_topology(m)) b->model = std::make_unique<collision::SceneModel>(first, m.vertices);
           else b->model = std::make_unique<collision::SceneModel>(m);

@@ -1,4 +1,4 @@
-#include <palpate/virtual_wall.hpp>
+#include <palpate/experiments/virtual_wall.hpp>
 
 #include <algorithm>
 #include <cmath>

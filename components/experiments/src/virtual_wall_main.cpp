@@ -13,8 +13,8 @@
 //    paper's, 3. writes DIR/virtual_wall.csv and, with tools/plot_virtual_wall.py,
 //    DIR/virtual_wall.png (Figure 13).
 #include <palpate/base/data_path.hpp>
-#include <palpate/gravity_id.hpp>
-#include <palpate/virtual_wall.hpp>
+#include <palpate/gravity_id/gravity_id.hpp>
+#include <palpate/experiments/virtual_wall.hpp>
 
 #include <CLI/CLI.hpp>
 

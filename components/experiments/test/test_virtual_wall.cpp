@@ -1,6 +1,6 @@
 // The physics of the virtual wall (paper section 4, Table 1), in the lock-step simulation.
 #include <palpate/base/data_path.hpp>
-#include <palpate/virtual_wall.hpp>
+#include <palpate/experiments/virtual_wall.hpp>
 
 #include <gtest/gtest.h>
 

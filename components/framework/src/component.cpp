@@ -1,4 +1,4 @@
-#include <palpate/component.hpp>
+#include <palpate/framework/component.hpp>
 
 #include <ctime>
 #include <iostream>

@@ -1,4 +1,4 @@
-#include <palpate/log.hpp>
+#include <palpate/framework/log.hpp>
 
 #include <spdlog/sinks/stdout_sinks.h>
 

@@ -1,4 +1,4 @@
-#include <palpate/parameters.hpp>
+#include <palpate/framework/parameters.hpp>
 
 #include <palpate/base/data_path.hpp>
 

@@ -1,4 +1,4 @@
-#include <palpate/process_settings.hpp>
+#include <palpate/framework/process_settings.hpp>
 
 #include <malloc.h>
 

@@ -1,4 +1,4 @@
-#include <palpate/component.hpp>
+#include <palpate/framework/component.hpp>
 #include <palpate/msgs.hpp>
 
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-#include <palpate/gravity_id.hpp>
+#include <palpate/gravity_id/gravity_id.hpp>
 
 #include <yaml-cpp/yaml.h>
 

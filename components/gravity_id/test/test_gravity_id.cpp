@@ -1,8 +1,8 @@
 // Identification against known plants: exact recovery without unmodeled effects, an honest
 // non-zero prediction error with them, and the calibration procedure on the simulated MTM.
 #include <palpate/base/data_path.hpp>
-#include <palpate/gravity_id.hpp>
-#include <palpate/mtm_plant.hpp>
+#include <palpate/gravity_id/gravity_id.hpp>
+#include <palpate/sim/mtm_plant.hpp>
 
 #include <gtest/gtest.h>
 

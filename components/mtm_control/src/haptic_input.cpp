@@ -1,4 +1,4 @@
-#include <palpate/haptic_input.hpp>
+#include <palpate/control/haptic_input.hpp>
 
 namespace palpate::control {
 

@@ -1,4 +1,4 @@
-#include <palpate/stiffness_controller.hpp>
+#include <palpate/control/stiffness_controller.hpp>
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,7 @@
 // The controller law and each safety mechanism, triggered one by one.
 #include <palpate/base/data_path.hpp>
-#include <palpate/haptic_input.hpp>
-#include <palpate/stiffness_controller.hpp>
+#include <palpate/control/haptic_input.hpp>
+#include <palpate/control/stiffness_controller.hpp>
 
 #include "alloc_counter.hpp"
 

@@ -1,4 +1,4 @@
-#include <palpate/command_arbiter.hpp>
+#include <palpate/sim/command_arbiter.hpp>
 
 #include <cmath>
 #include <stdexcept>

@@ -1,4 +1,4 @@
-#include <palpate/mtm_plant.hpp>
+#include <palpate/sim/mtm_plant.hpp>
 
 #include <cmath>
 #include <stdexcept>

@@ -1,5 +1,5 @@
 // The simulator's command arbitration and watchdog, without DDS.
-#include <palpate/command_arbiter.hpp>
+#include <palpate/sim/command_arbiter.hpp>
 
 #include "alloc_counter.hpp"
 

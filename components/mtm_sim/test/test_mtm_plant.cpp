@@ -1,5 +1,5 @@
 #include <palpate/base/data_path.hpp>
-#include <palpate/mtm_plant.hpp>
+#include <palpate/sim/mtm_plant.hpp>
 
 #include "alloc_counter.hpp"
 

@@ -1,4 +1,4 @@
-#include <palpate/point_cloud.hpp>
+#include <palpate/perception/point_cloud.hpp>
 
 #include <pcl/common/io.h>
 #include <pcl/features/normal_3d.h>
@@ -98,9 +98,9 @@ void extract_xyz(const CloudView& c, const XyzLayout& l, pcl::PointCloud<pcl::Po
 
 namespace {
 /// Keeps the vertices the triangles use (finite ones only) and renumbers.
-collision::TriangleMesh compact(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<pcl::Vertices>& polys,
+geometry::TriangleMesh compact(const pcl::PointCloud<pcl::PointXYZ>& cloud, const std::vector<pcl::Vertices>& polys,
                                 double max_edge_m) {
-  collision::TriangleMesh m;
+  geometry::TriangleMesh m;
   std::vector<int> index(cloud.size(), -1);
   const double max2 = max_edge_m > 0 ? max_edge_m * max_edge_m : INFINITY;
   for (const pcl::Vertices& p : polys) {
@@ -130,7 +130,7 @@ collision::TriangleMesh compact(const pcl::PointCloud<pcl::PointXYZ>& cloud, con
 }
 }  // namespace
 
-collision::TriangleMesh mesh_cloud(const pcl::PointCloud<pcl::PointXYZ>& in, const MeshingOptions& o, StageTimes* times) {
+geometry::TriangleMesh mesh_cloud(const pcl::PointCloud<pcl::PointXYZ>& in, const MeshingOptions& o, StageTimes* times) {
   StageTimes local;
   StageTimes& st = times ? *times : local;
   auto t0 = std::chrono::steady_clock::now();
@@ -291,7 +291,7 @@ collision::TriangleMesh mesh_cloud(const pcl::PointCloud<pcl::PointXYZ>& in, con
   }
   st.mesh_s = seconds_since(t0);
   t0 = std::chrono::steady_clock::now();
-  collision::TriangleMesh m = compact(*cloud, polys, organized ? o.max_edge_m : 0);
+  geometry::TriangleMesh m = compact(*cloud, polys, organized ? o.max_edge_m : 0);
   st.clean_s = seconds_since(t0);
   if (m.triangles.empty()) throw CloudError("point cloud: meshing produced no triangles");
   return m;

@@ -1,7 +1,7 @@
 // PointCloud2 layouts (accepted and rejected, each with a message naming the problem) and
 // meshing organized and unorganized clouds without NaN vertices.
 #include <palpate/collision/scene_model.hpp>
-#include <palpate/point_cloud.hpp>
+#include <palpate/perception/point_cloud.hpp>
 
 #include <gtest/gtest.h>
 
@@ -129,7 +129,7 @@ TEST(PointCloudMesh, OrganizedCloudsMeshWithoutNanVertices) {
   extract_xyz(b.view, check_layout(b.view), pts);
   EXPECT_FALSE(pts.is_dense);
   StageTimes t;
-  const palpate::collision::TriangleMesh m = mesh_cloud(pts, MeshingOptions{}, &t);
+  const palpate::geometry::TriangleMesh m = mesh_cloud(pts, MeshingOptions{}, &t);
   EXPECT_GT(m.triangles.size(), 2000u);
   for (const auto& v : m.vertices) {
     ASSERT_TRUE(v.allFinite());
@@ -182,7 +182,7 @@ TEST(PointCloudMesh, DepthSmoothingFlattensSensorNoiseButKeepsEdges) {
   }
   pcl::PointCloud<pcl::PointXYZ> pts;
   extract_xyz(b.view, check_layout(b.view), pts);
-  const auto rms_tilt_deg = [](const palpate::collision::TriangleMesh& m) {
+  const auto rms_tilt_deg = [](const palpate::geometry::TriangleMesh& m) {
     double s = 0;
     for (const auto& f : m.triangles) {
       const Eigen::Vector3d n = (m.vertices[f(1)] - m.vertices[f(0)]).cross(m.vertices[f(2)] - m.vertices[f(0)]).normalized();

@@ -1,4 +1,4 @@
-#include <palpate/psm_arm.hpp>
+#include <palpate/sim/psm_arm.hpp>
 
 #include <algorithm>
 #include <cmath>

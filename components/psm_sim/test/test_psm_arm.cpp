@@ -1,5 +1,5 @@
 #include <palpate/base/data_path.hpp>
-#include <palpate/psm_arm.hpp>
+#include <palpate/sim/psm_arm.hpp>
 
 #include "alloc_counter.hpp"
 

@@ -1,4 +1,4 @@
-#include <palpate/robot_model.hpp>
+#include <palpate/robot/robot_model.hpp>
 
 #include <kdl/chain.hpp>
 #include <kdl/chaindynparam.hpp>

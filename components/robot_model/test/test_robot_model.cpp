@@ -1,7 +1,7 @@
 // The robot model against independent computations: the DH tables evaluated by hand, finite
 // differences, recursive Newton–Euler, and the potential-energy regressor.
 #include <palpate/base/data_path.hpp>
-#include <palpate/robot_model.hpp>
+#include <palpate/robot/robot_model.hpp>
 
 #include "alloc_counter.hpp"
 

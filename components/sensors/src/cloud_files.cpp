@@ -1,4 +1,4 @@
-#include <palpate/cloud_files.hpp>
+#include <palpate/sensors/cloud_files.hpp>
 
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/console/print.h>

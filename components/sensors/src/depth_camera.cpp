@@ -1,4 +1,4 @@
-#include <palpate/depth_camera.hpp>
+#include <palpate/sensors/depth_camera.hpp>
 
 #include <embree3/rtcore.h>
 
@@ -20,7 +20,7 @@ struct DepthCameraImpl {
   }
 };
 
-DepthCamera::DepthCamera(const collision::TriangleMesh& m, const CameraModel& model, uint32_t seed)
+DepthCamera::DepthCamera(const geometry::TriangleMesh& m, const CameraModel& model, uint32_t seed)
     : model_(model), impl_(std::make_unique<DepthCameraImpl>()) {
   if (m.vertices.empty() || m.triangles.empty()) throw std::runtime_error("depth camera: empty scene mesh");
   if (model.width < 1 || model.height < 1 || !(model.fx > 0) || !(model.fy > 0))

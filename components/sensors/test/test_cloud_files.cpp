@@ -1,7 +1,7 @@
 // Recorded clouds: PCD and PLY round trips keep the organization and the NaN pixels; a
 // directory plays in name order; every broken file is an error naming the file and what
 // is wrong (and nothing hangs: ctest's timeout would catch it).
-#include <palpate/cloud_files.hpp>
+#include <palpate/sensors/cloud_files.hpp>
 
 #include <gtest/gtest.h>
 

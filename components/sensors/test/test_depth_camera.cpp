@@ -4,10 +4,10 @@
 // region).
 #include <palpate/base/data_path.hpp>
 #include <palpate/collision/spr_query.hpp>
-#include <palpate/depth_camera.hpp>
+#include <palpate/sensors/depth_camera.hpp>
 #include <palpate/geometry/scene_io.hpp>
 #include <palpate/geometry/test_surfaces.hpp>
-#include <palpate/point_cloud.hpp>
+#include <palpate/perception/point_cloud.hpp>
 
 #include <gtest/gtest.h>
 
@@ -59,7 +59,7 @@ TEST(DepthCamera, PinholeGeometryAndDepth) {
   // Out of range: nothing.
   EXPECT_EQ(cam.render(looking_down(2.5), xyz), 0u);
   EXPECT_TRUE(std::isnan(xyz[0]));
-  EXPECT_THROW(sensors::DepthCamera(collision::TriangleMesh{}, m), std::runtime_error);
+  EXPECT_THROW(sensors::DepthCamera(geometry::TriangleMesh{}, m), std::runtime_error);
 }
 
 TEST(DepthCamera, NoiseGrowsWithDepthAndGrazingSurfacesDropOut) {
@@ -92,8 +92,8 @@ TEST(DepthCamera, NoiseGrowsWithDepthAndGrazingSurfacesDropOut) {
 
 TEST(DepthCamera, SensedMeshOfTheDefaultSceneIsWithinAMillimetreOfIt) {
   const std::string root = palpate::data_dir();
-  const auto parts = collision::load_scene_file(root + "/config/scenes/default.yaml", root);
-  const collision::TriangleMesh scene = collision::merge(parts);
+  const auto parts = geometry::load_scene_file(root + "/config/scenes/default.yaml", root);
+  const geometry::TriangleMesh scene = geometry::merge(parts);
   const collision::SceneModel model(scene);
   collision::SprQuery dist(model, 0.010, collision::Strategy::nearest);
   sensors::CameraModel m;  // 160 × 120 with the same field of view as 640 × 480 at f = 525
@@ -108,7 +108,7 @@ TEST(DepthCamera, SensedMeshOfTheDefaultSceneIsWithinAMillimetreOfIt) {
     // Noise on: perception's default depth smoothing, as in the sensed closed loop.
     perception::MeshingOptions mo;
     if (!noise) mo.smooth_px = 0;
-    const collision::TriangleMesh sensed_C = perception::mesh_cloud(to_pcl(xyz, m.width, m.height), mo);
+    const geometry::TriangleMesh sensed_C = perception::mesh_cloud(to_pcl(xyz, m.width, m.height), mo);
     std::vector<Vector3d> sensed;
     for (const auto& v : sensed_C.vertices) sensed.push_back(X_SC * v);
     // Sensed → scene: every vertex, and every triangle's centroid (the surface in between).

@@ -8,8 +8,8 @@
 //          [--width W --height H --fx F --fy F] [--xyz X Y Z] [--rpy R P Y] [--noise 0|1]
 //          [--dropout P] [--rate_hz R] [--breathe_m A --period_s T] [--seed S]
 #include <palpate/base/data_path.hpp>
-#include <palpate/cloud_files.hpp>
-#include <palpate/depth_camera.hpp>
+#include <palpate/sensors/cloud_files.hpp>
+#include <palpate/sensors/depth_camera.hpp>
 #include <palpate/geometry/scene_io.hpp>
 
 #include <CLI/CLI.hpp>
@@ -70,10 +70,10 @@ int main(int argc, char** argv) {
   }
   if (!center_set) m.cx = (m.width - 1) / 2.0, m.cy = (m.height - 1) / 2.0;
   try {
-    const auto parts = collision::load_scene_file(palpate::resolve_data_path(scene), palpate::data_dir());
-    sensors::DepthCamera camera(collision::merge(parts), m, static_cast<uint32_t>(seed));
+    const auto parts = geometry::load_scene_file(palpate::resolve_data_path(scene), palpate::data_dir());
+    sensors::DepthCamera camera(geometry::merge(parts), m, static_cast<uint32_t>(seed));
     std::filesystem::create_directories(out);
-    const Eigen::Isometry3d X_SC0 = collision::pose_from_xyz_rpy(xyz, rpy);
+    const Eigen::Isometry3d X_SC0 = geometry::pose_from_xyz_rpy(xyz, rpy);
     std::vector<float> points;
     for (int k = 0; k < frames; ++k) {
       // Moving the camera by +d along its z moves the surface by −d in the camera frame.

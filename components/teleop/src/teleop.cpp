@@ -1,4 +1,4 @@
-#include <palpate/teleop.hpp>
+#include <palpate/teleop/teleop.hpp>
 
 namespace palpate::teleop {
 

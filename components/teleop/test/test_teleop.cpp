@@ -1,4 +1,4 @@
-#include <palpate/teleop.hpp>
+#include <palpate/teleop/teleop.hpp>
 
 #include <gtest/gtest.h>
 

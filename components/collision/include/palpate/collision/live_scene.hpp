@@ -38,6 +38,8 @@
 
 namespace palpate::collision {
 
+using geometry::ScenePart;
+
 /// One mesh for the scene, as it arrives (from a topic or anywhere else).
 struct MeshUpdate {
   geometry::ScenePart part;          ///< id, X_SK and the mesh in K; no triangles: remove the id

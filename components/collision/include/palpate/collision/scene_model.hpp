@@ -11,6 +11,12 @@
 
 namespace palpate::collision {
 
+// Collision works on the geometry library's meshes.
+using geometry::MeshError;
+using geometry::MeshReport;
+using geometry::TriangleMesh;
+using geometry::validate;
+
 struct SceneModelImpl;
 
 class SceneModel {

@@ -40,12 +40,3 @@ Eigen::Isometry3d pose_from_xyz_rpy(const Eigen::Vector3d& xyz, const Eigen::Vec
 TriangleMesh merge(const std::vector<ScenePart>& parts);
 
 }  // namespace palpate::geometry
-
-namespace palpate::collision {  // the names perception and sensors spell today
-using geometry::load_mesh_file;
-using geometry::load_scene_file;
-using geometry::merge;
-using geometry::pose_from_xyz_rpy;
-using geometry::ScenePart;
-using geometry::weld;
-}  // namespace palpate::collision

@@ -31,10 +31,3 @@ struct MeshReport {
 MeshReport validate(TriangleMesh& mesh);
 
 }  // namespace palpate::geometry
-
-namespace palpate::collision {  // the names perception and sensors spell today
-using geometry::MeshError;
-using geometry::MeshReport;
-using geometry::TriangleMesh;
-using geometry::validate;
-}  // namespace palpate::collision

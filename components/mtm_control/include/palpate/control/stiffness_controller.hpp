@@ -18,7 +18,7 @@
 // does not allocate and takes no lock.
 #pragma once
 
-#include <palpate/robot_model.hpp>
+#include <palpate/robot/robot_model.hpp>
 
 #include <cstdint>
 

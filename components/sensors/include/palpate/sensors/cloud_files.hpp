@@ -8,7 +8,7 @@
 // CloudFileError naming the file and the problem.
 #pragma once
 
-#include <palpate/point_cloud.hpp>
+#include <palpate/perception/point_cloud.hpp>
 
 #include <cstdint>
 #include <stdexcept>

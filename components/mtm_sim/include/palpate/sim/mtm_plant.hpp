@@ -14,7 +14,7 @@
 // neglected: the hand is slow).
 #pragma once
 
-#include <palpate/robot_model.hpp>
+#include <palpate/robot/robot_model.hpp>
 
 #include <Eigen/Cholesky>
 

@@ -37,7 +37,7 @@ struct DepthCameraImpl;
 class DepthCamera {
  public:
   /// Builds the Embree scene once (throws std::runtime_error on an empty mesh or Embree error).
-  DepthCamera(const collision::TriangleMesh& scene_S, const CameraModel& model, uint32_t seed = 1);
+  DepthCamera(const geometry::TriangleMesh& scene_S, const CameraModel& model, uint32_t seed = 1);
   ~DepthCamera();
   /// Renders from X_SC into xyz (3 floats per pixel, row-major, width × height), reusing it.
   /// Returns the number of valid points.

@@ -12,7 +12,7 @@
 // and average the efforts that hold it there.
 #pragma once
 
-#include <palpate/robot_model.hpp>
+#include <palpate/robot/robot_model.hpp>
 
 #include <functional>
 #include <string>

@@ -8,8 +8,8 @@
 // F = K δx − B ẋ on the wall normal at `rate_hz`.
 #pragma once
 
-#include <palpate/mtm_plant.hpp>
-#include <palpate/stiffness_controller.hpp>
+#include <palpate/sim/mtm_plant.hpp>
+#include <palpate/control/stiffness_controller.hpp>
 
 #include <string>
 #include <vector>

@@ -3,7 +3,7 @@
 // no allocation.
 #pragma once
 
-#include <palpate/stiffness_controller.hpp>
+#include <palpate/control/stiffness_controller.hpp>
 
 #include <cstdint>
 

@@ -12,7 +12,7 @@
 // allocate. One thread (the simulator's update thread) calls all of them.
 #pragma once
 
-#include <palpate/mtm_plant.hpp>
+#include <palpate/sim/mtm_plant.hpp>
 
 #include <cstddef>
 #include <cstdint>

@@ -12,7 +12,7 @@
 // Does not allocate after construction.
 #pragma once
 
-#include <palpate/robot_model.hpp>
+#include <palpate/robot/robot_model.hpp>
 
 namespace palpate::sim {
 

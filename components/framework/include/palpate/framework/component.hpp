@@ -25,7 +25,7 @@
 #pragma once
 
 #include <palpate/dds/participant.hpp>
-#include <palpate/parameters.hpp>
+#include <palpate/framework/parameters.hpp>
 
 #include <atomic>
 #include <functional>

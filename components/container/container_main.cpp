@@ -15,6 +15,7 @@
 
 #include <palpate/base/data_path.hpp>
 #include <palpate/framework/component.hpp>
+#include <palpate/framework/log.hpp>
 #include <palpate/msgs.hpp>
 #include <palpate/framework/process_settings.hpp>
 #include <palpate/framework/stamp.hpp>
@@ -32,6 +33,7 @@
 namespace {
 
 std::atomic<bool> g_stop{false};
+std::shared_ptr<spdlog::logger> log() { return palpate::logger("palpate_container"); }
 void on_signal(int) { g_stop = true; }
 
 struct Options {
@@ -91,10 +93,9 @@ class QosReporter {
       uint64_t& seen = reported_[c.context().name + "/" + port.name];
       if (st.incompatible_qos <= seen) continue;
       seen = st.incompatible_qos;
-      std::cerr << "palpate_container: incompatible QoS on " << port.topic << " (" << c.context().name << "."
-                << port.name << ", " << (port.output ? "writer" : "reader") << " profile '" << port.qos_profile
-                << "'): policy " << st.last_incompatible_policy << ", " << st.incompatible_qos << " event(s)"
-                << std::endl;
+      palpate::logger(c.context().name)
+          ->warn("incompatible QoS on {} (port {}, {} profile '{}'): policy {}, {} event(s)", port.topic, port.name,
+                 port.output ? "writer" : "reader", port.qos_profile, st.last_incompatible_policy, st.incompatible_qos);
     }
   }
 
@@ -114,7 +115,7 @@ int run(const Options& o, palpate::ProcessSpec spec) {
       components.push_back(create_component(context_from(c, spec.process, participant, qos)));
     for (auto& c : components) c->configure();
   } catch (const std::exception& e) {
-    std::cerr << "palpate_container: error: " << e.what() << "\n";
+    log()->error("{}", e.what());
     return 2;
   }
 
@@ -123,11 +124,11 @@ int run(const Options& o, palpate::ProcessSpec spec) {
   try {
     for (auto& c : components) c->activate();
   } catch (const std::exception& e) {
-    std::cerr << "palpate_container: error on activate: " << e.what() << "\n";
+    log()->error("on activate: {}", e.what());
     return 1;
   }
-  std::cerr << "palpate_container: " << components.size() << " component(s) active on "
-            << dds::to_string(participant->backend()) << " domain " << participant->options().domain_id << "\n";
+  log()->info("{} component(s) active on {} domain {}", components.size(), dds::to_string(participant->backend()),
+              participant->options().domain_id);
 
   dds::Publisher<palpate_msgs::msg::dds_::ComponentStatus_> status_pub(*participant, kStatusTopic,
                                                                       dds::ros2_default());
@@ -148,7 +149,7 @@ int run(const Options& o, palpate::ProcessSpec spec) {
   }
   for (auto& c : components) c->shutdown();  // deactivate (safe state), clean up, finalize
   components.clear();
-  std::cerr << "palpate_container: stopped\n";
+  log()->info("stopped");
   return 0;
 }
 
@@ -196,7 +197,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (o.spec.empty() == o.component.empty()) {
-      std::cerr << "palpate_container: give either --spec FILE or --component TYPE (see --help)\n";
+      log()->error("give either --spec FILE or --component TYPE (see --help)");
       return 2;
     }
     ProcessSpec spec = o.spec.empty() ? single_component_spec(o.component, o.name, o.params) : load_process_spec(o.spec);
@@ -209,7 +210,7 @@ int main(int argc, char** argv) {
     }
     return run(o, std::move(spec));
   } catch (const std::exception& e) {
-    std::cerr << "palpate_container: error: " << e.what() << "\n";
+    log()->error("{}", e.what());
     return 2;
   }
 }

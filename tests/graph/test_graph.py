@@ -61,8 +61,8 @@ processes:
             out, _ = launcher.communicate(timeout=30)
         self.assertEqual(launcher.returncode, 0, out)
         self.assertIn("[launch] stopped", out)
-        self.assertIn("[arm] palpate_container: stopped", out)
-        self.assertIn("[relay] palpate_container: stopped", out)
+        self.assertIn("[arm] [info] [palpate_container] stopped", out)
+        self.assertIn("[relay] [info] [palpate_container] stopped", out)
         os.unlink(f.name)
 
     def test_incompatible_qos_is_reported_by_topic_and_policy(self):
@@ -87,10 +87,11 @@ processes:
         r = subprocess.run([os.path.join(ROOT, "bringup", "launch"), f.name, "--container", CONTAINER,
                             "--duration", "4"], capture_output=True, text=True, timeout=60)
         self.assertEqual(r.returncode, 0, r.stdout)
-        self.assertRegex(r.stdout, rf"\[relay\] palpate_container: incompatible QoS on {topic} "
-                                   r"\(relay.input, reader profile 'command_reliable'\): policy RELIABILITY")
-        self.assertRegex(r.stdout, rf"\[arm\] palpate_container: incompatible QoS on {topic} "
-                                   r"\(src.joint_states, writer profile 'loop'\): policy RELIABILITY")
+        # The component's own logger names it on every line.
+        self.assertRegex(r.stdout, rf"\[relay\] \[warning\] \[relay\] incompatible QoS on {topic} "
+                                   r"\(port input, reader profile 'command_reliable'\): policy RELIABILITY")
+        self.assertRegex(r.stdout, rf"\[arm\] \[warning\] \[src\] incompatible QoS on {topic} "
+                                   r"\(port joint_states, writer profile 'loop'\): policy RELIABILITY")
 
     def test_every_registered_component_runs_alone(self):
         names = subprocess.run([CONTAINER, "--list"], capture_output=True, text=True, check=True).stdout.split()

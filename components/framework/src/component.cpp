@@ -1,4 +1,5 @@
 #include <palpate/framework/component.hpp>
+#include <palpate/framework/log.hpp>
 
 #include <ctime>
 #include <iostream>
@@ -115,6 +116,7 @@ void Component::fail(const std::string& reason) {
     error_reason_ = reason;
     state_ = LifecycleState::error;  // callbacks that check for active stop from here
   }
+  logger(context_.name)->error("{} → ERROR: {}", to_string(was), reason);
   // Not under the mutex: the update thread may be failing at the same moment, and join waits for it.
   stop_update_thread();
   if (was != LifecycleState::unconfigured) on_error();
@@ -189,7 +191,7 @@ std::map<std::string, ComponentFactory>& registry() {
 bool register_component(const std::string& type, ComponentFactory factory) {
   std::lock_guard<std::mutex> lock(registry_mutex());
   if (!registry().emplace(type, std::move(factory)).second) {
-    std::cerr << "palpate: component type '" << type << "' registered twice\n";
+    logger("palpate")->critical("component type '{}' registered twice", type);
     std::abort();
   }
   return true;

@@ -32,14 +32,10 @@ class CollisionComponent : public Component {
  public:
   explicit CollisionComponent(const ComponentContext& c) : Component(c) { sem_init(&wake_query_, 0, 0); }
   ~CollisionComponent() override {
-    stop_query_.store(true);  // the query thread reads pose_sub_: stop it first
-    sem_post(&wake_query_);
-    if (query_thread_.joinable()) query_thread_.join();
+    stop_threads();     // the query thread reads pose_sub_: stop it first
     pose_sub_.reset();  // no callback may run into what follows
     mesh_sub_.reset();
     sem_destroy(&wake_query_);
-    if (live_) live_->stop();
-    if (builder_.joinable()) builder_.join();
   }
 
  protected:
@@ -81,22 +77,33 @@ class CollisionComponent : public Component {
       }
     }
     live_ = std::make_unique<collision::LiveScene>(o, std::move(parts));
-    builder_ = std::thread([this] { run_builder(); });
-    mesh_sub_ = make_subscription<SceneMesh>("scene_mesh", "/palpate/scene_mesh", "scene",
-                                             [this](const SceneMesh& m, const dds::SampleInfo&) { on_mesh(m); });
+    // Meshes that arrive before activate wait in the live scene for the builder thread.
+    mesh_sub_ = make_subscription<SceneMesh>(
+        "scene_mesh", "/palpate/scene_mesh", "scene", [this](const SceneMesh& m, const dds::SampleInfo&) { on_mesh(m); },
+        CallbackKind::may_allocate);
     pose_sub_ = make_subscription<PoseStamped>("psm_cp", "/" + psm_ + "/measured_cp", "loop",
                                                [this](const PoseStamped&, const dds::SampleInfo&) {
                                                  sem_post(&wake_query_);
                                                });
-    // Only now: the query thread reads pose_sub_, and a pose may arrive (and post) while
-    // make_subscription is still running (found as a start-up SIGSEGV in the loop test).
-    query_thread_ = std::thread([this] { run_queries(); });
   }
 
   void on_activate() override {
     if (collision::SprQuery* q = live_->query()) q->reset();
     announce_.store(true);
-    live_->wake();
+    live_->resume();
+    stop_query_.store(false);
+    builder_ = std::thread([this] { run_builder(); });
+    query_thread_ = std::thread([this] { run_queries(); });
+  }
+
+  void on_deactivate() override { stop_threads(); }
+
+  void stop_threads() {
+    stop_query_.store(true);
+    sem_post(&wake_query_);
+    if (query_thread_.joinable()) query_thread_.join();
+    if (live_) live_->stop();
+    if (builder_.joinable()) builder_.join();
   }
 
   void add_figures(ComponentFigures& f) override {

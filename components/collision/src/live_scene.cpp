@@ -47,6 +47,11 @@ void LiveScene::stop() {
   wake_.notify_all();
 }
 
+void LiveScene::resume() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  stop_ = false;
+}
+
 void LiveScene::free_retired() {
   if (retired_.take()) {
     std::lock_guard<std::mutex> lock(mutex_);

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include <atomic>
 #include <cmath>
 #include <thread>
@@ -237,4 +239,16 @@ TEST(LiveScene, AQueryThreadNeverSeesATornOrFreedScene) {
   EXPECT_EQ(st.builds + st.refits, static_cast<uint64_t>(revisions));
   // Created: the initial empty scene and one per revision; alive: the current one.
   EXPECT_EQ(st.freed, st.builds + st.refits) << "a scene was freed elsewhere than by the builder";
+}
+
+TEST(LiveScene, StopEndsTheBuilderLoopAndResumeLetsANewOneWait) {
+  // A component stops its builder thread at deactivate and starts another at activate.
+  LiveScene s(nearest_options(), {});
+  EXPECT_TRUE(s.wait(std::chrono::milliseconds(1)));
+  s.stop();
+  EXPECT_FALSE(s.wait(std::chrono::milliseconds(200)));  // at once, not after the timeout
+  s.resume();
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_TRUE(s.wait(std::chrono::milliseconds(30)));
+  EXPECT_GE(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(25));  // it waited
 }

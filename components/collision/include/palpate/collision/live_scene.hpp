@@ -90,8 +90,10 @@ class LiveScene {
   LiveSceneStatus status() const;
   /// Makes wait() return now (e.g. for work the builder's owner has besides updates).
   void wake();
-  /// Makes every wait() return false from now on.
+  /// Makes every wait() return false, until resume().
   void stop();
+  /// Lets wait() wait again (a builder thread started anew, e.g. at a component's activate).
+  void resume();
 
   // ---- builder thread ----
   /// Frees what the loop gave back, then waits up to `timeout` for a submitted mesh.

@@ -94,3 +94,7 @@ add_test(NAME install.relocated
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/install/test_relocated_install.py
                  ${CMAKE_INSTALL_PREFIX} ${PROJECT_SOURCE_DIR})
 set_tests_properties(install.relocated PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+
+add_test(NAME graph.describe
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/graph/test_describe.py $<TARGET_FILE:palpate_container>)
+set_tests_properties(graph.describe PROPERTIES TIMEOUT 120)

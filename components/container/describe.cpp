@@ -81,7 +81,7 @@ void print_description(const nlohmann::json& d, bool as_json, std::ostream& out)
   for (const auto& c : d["components"]) {
     out << c["type"].get<std::string>() << "\n  ports (default topics; a graph's remap: renames them by port):\n";
     for (const auto& p : c["ports"])
-      out << "    " << std::left << std::setw(12) << p["port"].get<std::string>() << std::setw(4)
+      out << "    " << std::left << std::setw(16) << p["port"].get<std::string>() << std::setw(4)
           << p["direction"].get<std::string>() << std::setw(28) << p["topic"].get<std::string>() << std::setw(36)
           << p["ros_type"].get<std::string>() << std::setw(18) << p["qos"].get<std::string>()
           << (p.contains("callback") ? p["callback"].get<std::string>() : "") << "\n";

@@ -100,10 +100,16 @@ class MtmControl : public Component {
   }
 
   void on_deactivate() override {
-    // Safe state: no haptic force (the arm's own watchdog drops efforts when we stop).
+    // Safe state (also on an error): no haptic force — zero efforts, or a zero body wrench on a
+    // real dVRK that keeps its own gravity compensation. The arm's watchdog covers silence.
     if (jf_pub_) {
       for (auto& e : cmd_.effort()) e = 0;
       jf_pub_->publish(cmd_);
+    }
+    if (cf_pub_) {
+      set_xyz(wrench_.wrench().force(), Eigen::Vector3d::Zero());
+      set_xyz(wrench_.wrench().torque(), Eigen::Vector3d::Zero());
+      cf_pub_->publish(wrench_);
     }
   }
 

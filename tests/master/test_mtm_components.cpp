@@ -130,6 +130,53 @@ TEST(MtmControlComponent, OneCommandPerSampleWithItsStampAndGravity) {
   EXPECT_NE(last_error.find("rejected 1"), std::string::npos) << last_error;
 }
 
+TEST(MtmControlComponent, AnErrorTransitionCommandsZeroEffortAndStopsCommanding) {
+  auto ctl = make("palpate::MtmControl", "MTMD", "{}", {"measured_js", "servo_jf", "contact"});
+  dds::Publisher<JointState> state(*participant(), "/MTMD/measured_js", qos()->profile("loop"));
+  std::mutex m;
+  std::vector<JointState> got;
+  dds::Subscription<JointState> cmd(*participant(), "/MTMD/servo_jf", qos()->profile("command_reliable"),
+                                    [&](const JointState& js, const dds::SampleInfo&) {
+                                      std::lock_guard<std::mutex> lock(m);
+                                      got.push_back(js);
+                                    });
+  ASSERT_TRUE(wait_for([&] { return state.matched() > 0 && cmd.matched() > 0; }));
+  JointState js;
+  js.position({0.1, 0.3, -0.2, 0.4, 0.1, 0.0, 0.2});
+  js.velocity(std::vector<double>(7, 0.0));
+  js.effort(std::vector<double>(7, 0.0));
+  const auto count = [&] {
+    std::lock_guard<std::mutex> lock(m);
+    return got.size();
+  };
+  state.publish(js);
+  ASSERT_TRUE(wait_for([&] { return count() >= 1; }));
+  {
+    std::lock_guard<std::mutex> lock(m);
+    double norm = 0;
+    for (double e : got.back().effort()) norm += e * e;
+    ASSERT_GT(norm, 1e-6) << "gravity compensation before the failure";
+  }
+  ctl->fail("test: contact source declared dead");
+  EXPECT_EQ(ctl->state(), LifecycleState::error);
+  // The safe state: one all-zero effort command...
+  ASSERT_TRUE(wait_for([&] { return count() >= 2; }));
+  const size_t after_fail = count();
+  {
+    std::lock_guard<std::mutex> lock(m);
+    for (double e : got.back().effort()) EXPECT_EQ(e, 0.0);
+  }
+  // ... and no command for arm samples from then on.
+  for (int k = 0; k < 5; ++k) {
+    state.publish(js);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(count(), after_fail);
+  EXPECT_NE(ctl->figures().last_error.find("error: test: contact source declared dead"), std::string::npos)
+      << ctl->figures().last_error;
+}
+
 TEST(MtmControlComponent, TheLoopPathAddsNoAllocationToTheVendors) {
   // Fast DDS delivers to readers of the same participant on the writer's thread, so one
   // publish of measured_js on this thread runs, synchronously and on this thread: palpate's

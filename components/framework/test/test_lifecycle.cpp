@@ -199,3 +199,36 @@ TEST(Lifecycle, CleanupAllowsAFreshConfigureAndShutdownFinalizes) {
   EXPECT_EQ(f->shutdowns.load(), 1);
   EXPECT_EQ(f->errors.load(), 0);
 }
+
+namespace {
+class Listener : public palpate::Component {
+ public:
+  explicit Listener(const palpate::ComponentContext& c) : Component(c) {}
+
+ protected:
+  using String = std_msgs::msg::dds_::String_;
+  void on_configure() override {
+    latest_ = make_subscription<String>("latest", "/listener/latest", "default");
+    loop_ = make_subscription<String>("loop", "/listener/loop", "default", [](const String&, const palpate::dds::SampleInfo&) {});
+    bulk_ = make_subscription<String>("bulk", "/listener/bulk", "default",
+                                      [](const String&, const palpate::dds::SampleInfo&) {},
+                                      palpate::CallbackKind::may_allocate);
+  }
+
+ private:
+  std::unique_ptr<palpate::dds::Subscription<String>> latest_, loop_, bulk_;
+};
+PALPATE_REGISTER_COMPONENT(Listener, "test::Listener")
+}  // namespace
+
+TEST(Ports, EachSubscriptionSaysWhatItsCallbackMayDo) {
+  auto ctx = context("{}");
+  ctx.type = "test::Listener";
+  auto c = palpate::create_component(ctx);
+  c->configure();
+  ASSERT_EQ(c->ports().size(), 3u);
+  EXPECT_EQ(c->ports()[0].callback, palpate::CallbackKind::none);
+  EXPECT_EQ(c->ports()[1].callback, palpate::CallbackKind::real_time);  // the default for a callback
+  EXPECT_EQ(c->ports()[2].callback, palpate::CallbackKind::may_allocate);
+  for (const auto& p : c->ports()) EXPECT_FALSE(p.output);
+}

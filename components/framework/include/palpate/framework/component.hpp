@@ -142,11 +142,12 @@ class Component {
       typename dds::Subscription<T>::Callback callback = {}, CallbackKind kind = CallbackKind::real_time) {
     const std::string topic = topic_for(port, default_topic);
     const dds::QosProfile& qos = context_.qos->for_topic(topic, qos_profile);
+    const CallbackKind declared = callback ? kind : CallbackKind::none;  // before the callback moves
     auto sub = std::make_unique<dds::Subscription<T>>(*context_.participant, topic, qos,
                                                       std::move(callback));
     const dds::Subscription<T>* raw = sub.get();
-    ports_.push_back({port, topic, dds::type_support<T>().dds_name, false, qos.name,
-                      callback ? kind : CallbackKind::none, [raw] { return raw->status(); }});
+    ports_.push_back({port, topic, dds::type_support<T>().dds_name, false, qos.name, declared,
+                      [raw] { return raw->status(); }});
     return sub;
   }
 

@@ -195,8 +195,8 @@ int main(int argc, char** argv) {
     size_t triangles = 0;
     int refits = 0;
     std::vector<geometry::TriangleMesh> kept;
-    // The first frames of a configuration grow the heap and PCL's buffers (page faults, up to
-    // 100 ms here): warm-up, not counted.
+    // The first frames of a configuration grow the heap and PCL's buffers (page faults):
+    // warm-up, not counted.
     const int warmup = bin == 1 ? 1 : 3;
     for (int k = 0; k < n_frames + warmup; ++k) {
       Eigen::Isometry3d X = X_SC;

@@ -27,6 +27,7 @@
 #include <palpate/msgs.hpp>
 #include <palpate/perception/point_cloud.hpp>
 #include <palpate/framework/pose_msgs.hpp>
+#include <palpate/collision/mailbox.hpp>
 #include <palpate/collision/spr_query.hpp>
 #include <palpate/geometry/scene_io.hpp>
 #include <palpate/framework/process_settings.hpp>
@@ -290,11 +291,13 @@ int main(int argc, char** argv) {
   for (int mode = 0; mode < 5; ++mode) {
     const bool with_swaps = mode >= 2, swapping = mode >= 3;
     const bool warm_first = warm && mode == 3;
-    std::atomic<Built*> ready{nullptr}, retired{nullptr};
-    Built* staged = nullptr;
+    // The collision component's hand-over: builder → loop through `ready`, the old scene back
+    // through `retired` for the builder to free; the loop owns `current` and `staged`.
+    collision::Mailbox<Built> ready, retired;
+    std::unique_ptr<Built> staged;
     int since = 1 << 30;
     std::vector<double> by_since[4];  // CPU time of queries 0, 1, 2–9, ≥ 10 after a swap
-    Built* current = new Built;
+    auto current = std::make_unique<Built>();
     current->model = std::make_unique<collision::SceneModel>(swap_meshes[mode == 1 ? swap_meshes.size() / 2 : 0]);
     current->query = std::make_unique<collision::SprQuery>(*current->model, collision::SprOptions{});
     std::atomic<bool> stop{false};
@@ -304,14 +307,14 @@ int main(int argc, char** argv) {
       const collision::SceneModel first(swap_meshes[0]);  // refit source for frames of its topology
       for (size_t k = 1; !stop.load(); ++k) {
         const auto next_frame = std::chrono::steady_clock::now() + std::chrono::microseconds(33333);
-        delete retired.exchange(nullptr);
+        retired.take();  // freed here, on the builder thread
         if (with_swaps) {
           const geometry::TriangleMesh& m = swap_meshes[k % swap_meshes.size()];
           auto b = std::make_unique<Built>();
           if (first.same_topology(m)) b->model = std::make_unique<collision::SceneModel>(first, m.vertices);
           else b->model = std::make_unique<collision::SceneModel>(m);
           b->query = std::make_unique<collision::SprQuery>(*b->model, collision::SprOptions{});
-          if (swapping) delete ready.exchange(b.release());
+          if (swapping) ready.exchange(std::move(b));  // a superseded scene is freed here too
           swaps.fetch_add(1);
         }
         std::this_thread::sleep_until(next_frame);
@@ -335,9 +338,8 @@ int main(int argc, char** argv) {
       if (staged) {  // swap in the scene warmed after the previous query, hand the old one back
         swapped = true;
         staged->query->continue_from(*current->query);
-        retired.store(current);
-        current = staged;
-        staged = nullptr;
+        retired.exchange(std::move(current));  // empty: a scene is only staged when it was
+        current = std::move(staged);
       }
       // The tip slides across the organ's top, pressing 2 mm into the sensed surface.
       const double phase = 2 * M_PI * i / 2000.0;
@@ -351,7 +353,7 @@ int main(int argc, char** argv) {
       if (swapping) by_since[since == 0 ? 0 : since == 1 ? 1 : since < 10 ? 2 : 3].push_back(cpu.back());
       // As the collision component does, after the contact is out: take a ready scene and
       // warm it with one query at this pose (warm = false: swap in cold at the next pose).
-      if (retired.load() == nullptr && (staged = ready.exchange(nullptr)) && warm_first) {
+      if (retired.empty() && (staged = ready.take()) && warm_first) {
         staged->query->continue_from(*current->query);
         staged->query->query(p_SoT_S, Eigen::Vector3d::Zero());
       }
@@ -362,10 +364,6 @@ int main(int argc, char** argv) {
     }
     stop.store(true);
     builder.join();
-    delete current;
-    delete staged;
-    delete ready.exchange(nullptr);
-    delete retired.exchange(nullptr);
     std::printf("| %s | %zu | %.1f µs | %.1f µs | %.1f µs | %.1f µs | %d | %d |\n", mode_name[mode], q.size(),
                 percentile(q, 0.5) * 1e6, percentile(q, 0.99) * 1e6, percentile(q, 1.0) * 1e6,
                 percentile(cpu, 0.99) * 1e6, misses, swaps.load());

@@ -8,7 +8,7 @@
 #include <palpate/dds/generic.hpp>
 #include <palpate/msgs.hpp>
 
-#include <CLI/CLI.hpp>
+#include <palpate/base/command_line.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -206,11 +206,7 @@ int main(int argc, char** argv) {
     sub->fallthrough();
     sub->add_option("TOPIC", a.topic, "ROS topic name, e.g. /MTMR/measured_js")->required();
   }
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const auto status = palpate::parse_command_line(app, argc, argv)) return *status;
   for (CLI::App* sub : topic->get_subcommands()) a.command = sub->get_name();
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);

@@ -18,7 +18,7 @@
 #include <palpate/msgs.hpp>
 #include <palpate/framework/pose_msgs.hpp>
 
-#include <CLI/CLI.hpp>
+#include <palpate/base/command_line.hpp>
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -89,11 +89,7 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain, "DDS domain id (default: $PALPATE_DOMAIN_ID, else 0)")->check(CLI::Range(-1, 232));
   app.add_option("--qos", qos_file, "QoS file (default: config/qos.yaml in the data directory)");
   app.add_flag("--quiet", quiet, "no live figures");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const auto status = palpate::parse_command_line(app, argc, argv)) return *status;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   try {

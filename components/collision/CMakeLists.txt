@@ -15,5 +15,5 @@ palpate_add_component(collision SOURCES collision_component.cpp LIBS palpate_col
 # SprQuery's strategies on meshed analytic surfaces. Not a test: run it by hand.
 add_executable(palpate_contact_bench bench/contact_bench.cpp)
 find_package(CLI11 REQUIRED)
-target_link_libraries(palpate_contact_bench PRIVATE palpate_collision_core CLI11::CLI11)
+target_link_libraries(palpate_contact_bench PRIVATE palpate_collision_core palpate_base CLI11::CLI11)
 install(TARGETS palpate_contact_bench RUNTIME DESTINATION lib/palpate)

@@ -20,7 +20,7 @@
 #include <palpate/framework/process_settings.hpp>
 #include <palpate/framework/stamp.hpp>
 
-#include <CLI/CLI.hpp>
+#include <palpate/base/command_line.hpp>
 
 #include <atomic>
 #include <chrono>
@@ -175,11 +175,7 @@ int main(int argc, char** argv) {
   app.add_flag("--json", o.json, "with --describe: JSON instead of text");
   app.add_flag("--ports-json", o.ports_json,
                "with --spec or --component: configure (not activate) and print ports and parameters as JSON");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const auto status = palpate::parse_command_line(app, argc, argv)) return *status;
 
   if (o.list) {
     for (const auto& t : registered_components()) std::cout << t << "\n";

@@ -25,7 +25,7 @@ target_link_libraries(palpate_bench_raw_cyclone PRIVATE palpate_msgs_c)
 add_executable(palpate_latency_bench bench/latency_bench.cpp ${joint_state_pubsub})
 add_dependencies(palpate_latency_bench palpate_msgs)
 find_package(CLI11 REQUIRED)
-target_link_libraries(palpate_latency_bench PRIVATE palpate_dds palpate_msgs palpate_bench_raw_cyclone fastrtps CLI11::CLI11)
+target_link_libraries(palpate_latency_bench PRIVATE palpate_dds palpate_msgs palpate_bench_raw_cyclone fastrtps palpate_base CLI11::CLI11)
 install(TARGETS palpate_latency_bench RUNTIME DESTINATION lib/palpate)
 # A smoke run (few samples, no timing assertion): the benchmark runs end to end on both vendors.
 add_test(NAME dds.latency_bench_smoke COMMAND palpate_latency_bench --samples 100 --domain 91)

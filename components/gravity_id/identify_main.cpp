@@ -12,7 +12,7 @@
 #include <palpate/sim/mtm_plant.hpp>
 #include <palpate/msgs.hpp>
 
-#include <CLI/CLI.hpp>
+#include <palpate/base/command_line.hpp>
 
 #include <chrono>
 #include <cstdio>
@@ -39,11 +39,7 @@ int main(int argc, char** argv) {
   app.add_option("--arm", arm_name, "--dds: CRTK namespace of the arm");
   app.add_option("--backend", backend, "--dds: DDS vendor, fastdds | cyclonedds");
   app.add_option("--domain", domain, "--dds: DDS domain id (default: $PALPATE_DOMAIN_ID)")->check(CLI::Range(-1, 232));
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const auto status = palpate::parse_command_line(app, argc, argv)) return *status;
   try {
     const robot::Model model = robot::Model::from_urdf_file(palpate::data_dir() + "/config/mtm.urdf",
                                                             arm_name + "_base", arm_name + "_tool");

@@ -16,7 +16,7 @@
 
 #include <palpate/geometry/test_surfaces.hpp>
 
-#include <CLI/CLI.hpp>
+#include <palpate/base/command_line.hpp>
 
 #include <Eigen/Geometry>
 
@@ -383,11 +383,7 @@ int main(int argc, char** argv) {
   CLI::App app{"palpate_contact_bench: fidelity and query time of the contact strategies on meshed analytic surfaces"};
   app.add_flag("--quick", quick, "only the 2 and 5 mm meshes and sphere sizes up to 100k (smoke run)");
   app.add_option("--out", out_path, "also write the markdown tables to FILE");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const auto status = palpate::parse_command_line(app, argc, argv)) return *status;
   try {
     // Open --out first: a bad path fails now, not after minutes of measuring.
     std::ofstream file;

@@ -26,7 +26,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <palpate/dds/fastdds_qos.hpp>
 
-#include <CLI/CLI.hpp>
+#include <palpate/base/command_line.hpp>
 
 #include "raw_cyclone.h"
 
@@ -434,11 +434,7 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain, "DDS domain of the benchmark")->check(CLI::Range(0, 232));
   app.add_option("--only", only, "one backend only: fastdds | cyclonedds");
   app.add_option("--config", single, "one run, no table: BACKEND:raw|palpate:intra|inter:flat|1khz (for callgrind)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const auto status = palpate::parse_command_line(app, argc, argv)) return *status;
   if (!single.empty()) {
     // One configuration, for instruction counting under callgrind (see bench/instructions.sh).
     std::vector<std::string> f;

@@ -32,7 +32,7 @@
 #include <palpate/geometry/scene_io.hpp>
 #include <palpate/framework/process_settings.hpp>
 
-#include <CLI/CLI.hpp>
+#include <palpate/base/command_line.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -137,11 +137,7 @@ int main(int argc, char** argv) {
   app.add_flag("--adaptive", adaptive, "OrganizedFastMesh's adaptive cut instead of stable_topology's fixed diagonals");
   app.add_flag("--cold", cold, "swap new scenes in without warming them first");
   app.add_option("--breathe_m", breathe_m, "camera motion amplitude along its axis, m");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const auto status = palpate::parse_command_line(app, argc, argv)) return *status;
   if (quick) frames = 10, seconds = 3;
   stable = !adaptive;
   warm = !cold;

@@ -16,7 +16,7 @@
 #include <palpate/gravity_id/gravity_id.hpp>
 #include <palpate/experiments/virtual_wall.hpp>
 
-#include <CLI/CLI.hpp>
+#include <palpate/base/command_line.hpp>
 
 #include <unistd.h>
 
@@ -127,11 +127,7 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain, "DDS domain of the real-time graph")->check(CLI::Range(0, 232));
   app.add_flag("--realtime", realtime, "also run the experiment as a component graph over loopback DDS");
   app.add_flag("--check", check, "--realtime, and exit 1 unless it agrees with the lock-step run");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const auto status = palpate::parse_command_line(app, argc, argv)) return *status;
   realtime = realtime || check;
   try {
     const robot::Model model = robot::Model::from_urdf_file(palpate::data_dir() + "/config/mtm.urdf",

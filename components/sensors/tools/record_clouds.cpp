@@ -12,7 +12,7 @@
 #include <palpate/sensors/depth_camera.hpp>
 #include <palpate/geometry/scene_io.hpp>
 
-#include <CLI/CLI.hpp>
+#include <palpate/base/command_line.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -54,11 +54,7 @@ int main(int argc, char** argv) {
   app.add_option("--breathe_m", breathe_m, "breathing motion amplitude of the scene along z, m");
   app.add_option("--period_s", period_s, "breathing period, s");
   app.add_option("--seed", seed, "noise seed");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const auto status = palpate::parse_command_line(app, argc, argv)) return *status;
   const bool center_set = app.count("--cx") > 0 || app.count("--cy") > 0;
   m.noise = noise != 0;
   xyz = Eigen::Vector3d(xyz_v[0], xyz_v[1], xyz_v[2]);

@@ -22,6 +22,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -129,6 +130,12 @@ int main(int argc, char** argv) {
   app.add_flag("--check", check, "--realtime, and exit 1 unless it agrees with the lock-step run");
   if (const auto status = palpate::parse_command_line(app, argc, argv)) return *status;
   realtime = realtime || check;
+  std::error_code mkdir_error;
+  std::filesystem::create_directories(out, mkdir_error);
+  if (mkdir_error) {
+    std::cerr << "palpate_virtual_wall: --out " << out << ": " << mkdir_error.message() << "\n";
+    return 2;
+  }
   try {
     const robot::Model model = robot::Model::from_urdf_file(palpate::data_dir() + "/config/mtm.urdf",
                                                             "MTMR_base", "MTMR_tool");

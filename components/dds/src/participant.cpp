@@ -29,16 +29,32 @@ Transport parse_transport(const std::string& name) {
   throw DdsError("unknown transport '" + name + "' (expected loopback or network)");
 }
 
+namespace {
+const char* env(const char* name) {
+  const char* v = std::getenv(name);
+  return v && *v ? v : nullptr;
+}
+}  // namespace
+
 ParticipantOptions options_from_env(ParticipantOptions o) {
-  if (const char* b = std::getenv("PALPATE_DDS_BACKEND"); b && *b) o.backend = parse_backend(b);
-  if (const char* d = std::getenv("PALPATE_DOMAIN_ID"); d && *d) {
+  if (const char* b = env("PALPATE_DDS_BACKEND")) o.backend = parse_backend(b);
+  // A ROS 2 user's shell settings carry over; palpate's own variables win.
+  const char* domain_var = env("PALPATE_DOMAIN_ID") ? "PALPATE_DOMAIN_ID" : "ROS_DOMAIN_ID";
+  if (const char* d = env(domain_var)) {
     char* end = nullptr;
     const long v = std::strtol(d, &end, 10);
     if (*end != '\0' || v < 0 || v > 232)
-      throw DdsError(std::string("PALPATE_DOMAIN_ID='") + d + "' is not a domain id in [0, 232]");
+      throw DdsError(std::string(domain_var) + "='" + d + "' is not a domain id in [0, 232]");
     o.domain_id = static_cast<int>(v);
   }
-  if (const char* t = std::getenv("PALPATE_TRANSPORT"); t && *t) o.transport = parse_transport(t);
+  if (const char* t = env("PALPATE_TRANSPORT")) {
+    o.transport = parse_transport(t);
+  } else {
+    const char* only = env("ROS_LOCALHOST_ONLY");
+    const char* range = env("ROS_AUTOMATIC_DISCOVERY_RANGE");
+    if ((only && std::string(only) == "1") || (range && std::string(range) == "LOCALHOST"))
+      o.transport = Transport::loopback;
+  }
   return o;
 }
 

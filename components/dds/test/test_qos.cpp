@@ -3,6 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <optional>
+#include <string>
+#include <vector>
+
 using namespace palpate::dds;
 
 namespace {
@@ -74,4 +79,67 @@ TEST(Backend, Names) {
   EXPECT_EQ(parse_backend("fastdds"), Backend::fast_dds);
   EXPECT_EQ(parse_backend("cyclonedds"), Backend::cyclone_dds);
   EXPECT_THROW(parse_backend("opendds"), DdsError);
+}
+
+namespace {
+// Sets environment variables for one test and restores them after.
+class Env {
+ public:
+  Env(std::initializer_list<std::pair<const char*, const char*>> vars) {
+    for (const char* n : {"PALPATE_DOMAIN_ID", "ROS_DOMAIN_ID", "PALPATE_TRANSPORT", "ROS_LOCALHOST_ONLY",
+                          "ROS_AUTOMATIC_DISCOVERY_RANGE", "PALPATE_DDS_BACKEND"}) {
+      const char* v = std::getenv(n);
+      saved_.emplace_back(n, v ? std::optional<std::string>(v) : std::nullopt);
+      ::unsetenv(n);
+    }
+    for (const auto& [n, v] : vars) ::setenv(n, v, 1);
+  }
+  ~Env() {
+    for (const auto& [n, v] : saved_) v ? ::setenv(n.c_str(), v->c_str(), 1) : ::unsetenv(n.c_str());
+  }
+
+ private:
+  std::vector<std::pair<std::string, std::optional<std::string>>> saved_;
+};
+}  // namespace
+
+TEST(Environment, RosDomainIdCarriesOverAndPalpatesWins) {
+  {
+    Env e({{"ROS_DOMAIN_ID", "42"}});
+    EXPECT_EQ(palpate::dds::options_from_env().domain_id, 42);
+  }
+  {
+    Env e({{"ROS_DOMAIN_ID", "42"}, {"PALPATE_DOMAIN_ID", "7"}});
+    EXPECT_EQ(palpate::dds::options_from_env().domain_id, 7);
+  }
+  {
+    Env e({{"ROS_DOMAIN_ID", "400"}});
+    try {
+      palpate::dds::options_from_env();
+      FAIL() << "no error";
+    } catch (const palpate::dds::DdsError& x) {
+      EXPECT_NE(std::string(x.what()).find("ROS_DOMAIN_ID='400'"), std::string::npos) << x.what();
+    }
+  }
+}
+
+TEST(Environment, RosLocalhostSettingsMeanLoopback) {
+  palpate::dds::ParticipantOptions network;
+  network.transport = palpate::dds::Transport::network;  // e.g. from the QoS file
+  {
+    Env e({{"ROS_LOCALHOST_ONLY", "1"}});
+    EXPECT_EQ(palpate::dds::options_from_env(network).transport, palpate::dds::Transport::loopback);
+  }
+  {
+    Env e({{"ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"}});
+    EXPECT_EQ(palpate::dds::options_from_env(network).transport, palpate::dds::Transport::loopback);
+  }
+  {
+    Env e({{"ROS_LOCALHOST_ONLY", "0"}});
+    EXPECT_EQ(palpate::dds::options_from_env(network).transport, palpate::dds::Transport::network);
+  }
+  {
+    Env e({{"ROS_LOCALHOST_ONLY", "1"}, {"PALPATE_TRANSPORT", "network"}});
+    EXPECT_EQ(palpate::dds::options_from_env().transport, palpate::dds::Transport::network);
+  }
 }

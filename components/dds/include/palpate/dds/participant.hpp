@@ -52,7 +52,10 @@ struct ParticipantOptions {
   /// Highest participant index probed on loopback (both vendors use port 7410 + 2·index).
   int max_participants_per_domain = 32;
 };
-/// Options from $PALPATE_DDS_BACKEND, $PALPATE_DOMAIN_ID and $PALPATE_TRANSPORT, over `base`.
+/// Options from the environment, over `base`: $PALPATE_DDS_BACKEND; the domain from
+/// $PALPATE_DOMAIN_ID, else $ROS_DOMAIN_ID; the transport from $PALPATE_TRANSPORT, else loopback
+/// if $ROS_LOCALHOST_ONLY=1 or $ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (a ROS 2 shell's
+/// settings carry over; palpate's own win). Throws DdsError naming a bad variable.
 ParticipantOptions options_from_env(ParticipantOptions base = {});
 
 /// "/a/b" → "rt/a/b". Throws DdsError on a name ROS 2 would reject.

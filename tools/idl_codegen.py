@@ -7,7 +7,11 @@ C++ header + source that, for every struct:
   * names its DDS type (`<pkg>::msg::dds_::<Name>_`) and ROS type (`<pkg>/msg/<Name>`),
   * prints a sample as YAML (for `palpate topic echo`),
   * fills a sample with non-trivial content from a seed (for the interop tests),
-  * registers it by DDS type name with its serializer (palpate::dds::type_support<T>).
+  * registers it by DDS type name with its serializer (palpate::dds::type_support<T>),
+  * gives its ROS 2 message definition (`ros2msg`, as rosbag2's MCAP storage and the Foxglove
+    WebSocket protocol carry it): the type's fields in .msg syntax, then each type it uses
+    once, depth first, after a line of 80 '=' and a line `MSG: pkg/Type`. Fields only (IDL
+    constants are not part of a message's layout).
 Serialization itself is fastddsgen's Fast CDR code; nothing here touches the wire.
 
 usage: idl_codegen.py OUT_DIR IDL_ROOT FILE.idl...
@@ -23,6 +27,17 @@ PRIMITIVES = {
     "short": "int16_t", "unsigned short": "uint16_t", "long": "int32_t",
     "unsigned long": "uint32_t", "long long": "int64_t", "unsigned long long": "uint64_t",
     "float": "float", "double": "double", "string": "std::string",
+}
+
+
+# IDL primitive → ROS 2 .msg primitive.
+MSG_PRIMITIVES = {
+    "boolean": "bool", "octet": "byte", "char": "char",
+    "int8": "int8", "uint8": "uint8", "int16": "int16", "uint16": "uint16",
+    "int32": "int32", "uint32": "uint32", "int64": "int64", "uint64": "uint64",
+    "short": "int16", "unsigned short": "uint16", "long": "int32",
+    "unsigned long": "uint32", "long long": "int64", "unsigned long long": "uint64",
+    "float": "float32", "double": "float64", "string": "string",
 }
 
 
@@ -121,6 +136,42 @@ def parse(path):
     return structs
 
 
+def msg_type_name(scoped):
+    """pkg::msg::dds_::Name_ → pkg/Name (how .msg fields and MSG: lines name a type)."""
+    parts = scoped.split("::")
+    if len(parts) != 4 or parts[1] != "msg" or parts[2] != "dds_" or not parts[3].endswith("_"):
+        raise IdlError(f"{scoped}: not in the ROS 2 layout <pkg>::msg::dds_::<Name>_")
+    return f"{parts[0]}/{parts[3][:-1]}"
+
+
+def ros2msg_schema(name, by_name):
+    """The ros2msg text of struct `name`: its fields, then every dependency once, depth first."""
+    def fields(n):
+        lines = []
+        for kind, typ, mname, arr in by_name[n]:
+            t = MSG_PRIMITIVES[typ] if typ in MSG_PRIMITIVES else msg_type_name(typ)
+            if kind == "seq":
+                t += "[]"
+            elif kind == "arr":
+                t += f"[{arr}]"
+            lines.append(f"{t} {mname}")
+        return "\n".join(lines)
+
+    order = []
+
+    def visit(n):
+        for _, typ, _, _ in by_name[n]:
+            if typ not in PRIMITIVES and typ not in order:
+                order.append(typ)
+                visit(typ)
+
+    visit(name)
+    text = fields(name)
+    for dep in order:
+        text += "\n" + "=" * 80 + "\nMSG: " + msg_type_name(dep) + "\n" + fields(dep)
+    return text
+
+
 def cpp_type(typ, scope):
     if typ in PRIMITIVES:
         return PRIMITIVES[typ]
@@ -163,6 +214,9 @@ def main():
     h.append("/// Every IDL struct, by DDS type name: used by the CLI and the interop tests.")
     h.append("const std::vector<palpate::dds::TypeEntry>& all_types();")
     h.append("const palpate::dds::TypeEntry* find_type(const std::string& dds_or_ros_name);")
+    h.append("/// The ROS 2 message definition (encoding ros2msg) of a type, by DDS or ROS name")
+    h.append("/// (`sensor_msgs/msg/JointState`); nullptr if the type is not one of palpate's IDL types.")
+    h.append("const char* ros2msg_schema(const std::string& dds_or_ros_name);")
     h.append("}  // namespace palpate::msgs")
 
     c = []
@@ -271,6 +325,17 @@ def main():
     c.append("  for (const auto& t : all_types()) {")
     c.append("    if (name == t.support->dds_name || name == t.support->ros_name) return &t;")
     c.append("  }")
+    c.append("  return nullptr;")
+    c.append("}")
+    by_name = dict(structs)
+    c.append("const char* ros2msg_schema(const std::string& name) {")
+    for name, _ in structs:
+        ros = name.replace("::msg::dds_::", "/msg/")[:-1]
+        text = ros2msg_schema(name, by_name)
+        if ")palpate_msg\"" in text:
+            raise IdlError(f"{name}: definition text holds the raw-string delimiter")
+        c.append(f'  if (name == "{name}" || name == "{ros}")')
+        c.append(f'    return R"palpate_msg({text})palpate_msg";')
     c.append("  return nullptr;")
     c.append("}")
     c.append("}  // namespace palpate::msgs")

@@ -8,7 +8,7 @@
 // for it), so a graph that is slow to start still gets its full recording.
 //
 // Subscribes /palpate/contact (ContactState), /palpate/haptic_wrench (WrenchStamped),
-// /palpate/status (ComponentStatus) and /palpate/scene (SceneMesh, transient local). The run
+// /palpate/status (ComponentStatus) and /palpate/scene (Scene, transient local). The run
 // folder gets contact.csv, wrench.csv, status.csv (every status sample), scene_<id>.obj (in
 // the PSM base frame) and summary.txt; the loop latency in the summary is mtm_control's
 // (MTM sample → teleop → PSM → contact → effort command, from stamps).
@@ -45,6 +45,7 @@ using ContactState = palpate_msgs::msg::dds_::ContactState_;
 using Wrench = geometry_msgs::msg::dds_::WrenchStamped_;
 using Status = palpate_msgs::msg::dds_::ComponentStatus_;
 using SceneMesh = palpate_msgs::msg::dds_::SceneMesh_;
+using Scene = palpate_msgs::msg::dds_::Scene_;
 
 double stamp_s(const builtin_interfaces::msg::dds_::Time_& t) { return t.sec() + t.nanosec() * 1e-9; }
 double now_s() {
@@ -133,11 +134,13 @@ int main(int argc, char** argv) {
                                    statuses.push_back({now_s(), s.name(), s.state(), s.last_error(), s.rate_measured_hz(),
                                                        s.latency_median_s(), s.latency_p99_s(), s.cycles(), s.deadline_misses()});
                                  });
-    dds::Subscription<SceneMesh> sm(*p, "/palpate/scene", qos.for_topic("/palpate/scene", "scene"),
-                                    [&](const SceneMesh& s, const dds::SampleInfo&) {
-                                      std::lock_guard<std::mutex> l(m);
-                                      scene[s.id()] = s;
-                                    });
+    // The newest Scene is the whole scene: parts missing from it were removed.
+    dds::Subscription<Scene> sm(*p, "/palpate/scene", qos.for_topic("/palpate/scene", "scene"),
+                                [&](const Scene& s, const dds::SampleInfo&) {
+                                  std::lock_guard<std::mutex> l(m);
+                                  scene.clear();
+                                  for (const auto& mesh : s.meshes()) scene[mesh.id()] = mesh;
+                                });
     double t0 = now_s();
     if (from_first) {
       while (!g_stop && now_s() - t0 < 60) {

@@ -7,7 +7,9 @@
 // current scene and publishes, without allocating or locking. Scene meshes go to the
 // collision::LiveScene core, whose builder side runs on the builder thread here and whose
 // loop side (take a new scene after a contact is out, swap it in at the next pose) runs on
-// the query thread. /palpate/scene is re-announced at most once a second.
+// the query thread. /palpate/scene (palpate_msgs/Scene: every part in one sample, so a late
+// joiner rebuilds the whole scene and sees removals) is re-announced when the parts change, at
+// most once a second.
 #include <palpate/base/data_path.hpp>
 #include <palpate/collision/live_scene.hpp>
 #include <palpate/framework/component.hpp>
@@ -43,6 +45,7 @@ class CollisionComponent : public Component {
   using TwistStamped = geometry_msgs::msg::dds_::TwistStamped_;
   using ContactState = palpate_msgs::msg::dds_::ContactState_;
   using SceneMesh = palpate_msgs::msg::dds_::SceneMesh_;
+  using Scene = palpate_msgs::msg::dds_::Scene_;
 
   void on_configure() override {
     const std::string scene = params().declare_path(
@@ -59,7 +62,7 @@ class CollisionComponent : public Component {
     psm_ = params().declare_string("psm", "PSM1", "CRTK namespace of the slave arm");
 
     contact_pub_ = make_publisher<ContactState>("contact", "/palpate/contact", "loop");
-    scene_pub_ = make_publisher<SceneMesh>("scene", "/palpate/scene", "scene");
+    scene_pub_ = make_publisher<Scene>("scene", "/palpate/scene", "scene");
     cv_sub_ = make_subscription<TwistStamped>("psm_cv", "/" + psm_ + "/measured_cv", "loop");
 
     msg_.header().frame_id(psm_ + "_base");
@@ -228,16 +231,20 @@ class CollisionComponent : public Component {
   }
 
   void announce_scene() {
+    Scene scene;
+    scene.header().frame_id(psm_ + "_base");
+    set_time(scene.header().stamp(), dds::now_ns());
+    scene.revision(++scene_revision_);
     for (const auto& p : live_->parts()) {
-      SceneMesh m;
-      m.header().frame_id(psm_ + "_base");
-      set_time(m.header().stamp(), dds::now_ns());
+      SceneMesh& m = scene.meshes().emplace_back();
+      m.header() = scene.header();
       m.id(p.id);
       to_msg(p.X_SK, m.pose());
       to_msg(p.mesh.vertices, p.mesh.triangles, m.mesh());
-      scene_pub_->publish(m);
     }
+    scene_pub_->publish(scene);
   }
+
 
   std::string psm_;
   size_t publish_contacts_ = 16;
@@ -253,7 +260,8 @@ class CollisionComponent : public Component {
   std::thread builder_;
 
   std::unique_ptr<dds::Publisher<ContactState>> contact_pub_;
-  std::unique_ptr<dds::Publisher<SceneMesh>> scene_pub_;
+  std::unique_ptr<dds::Publisher<Scene>> scene_pub_;
+  uint32_t scene_revision_ = 0;  // builder thread
   std::unique_ptr<dds::Subscription<TwistStamped>> cv_sub_;
   std::unique_ptr<dds::Subscription<SceneMesh>> mesh_sub_;
   std::unique_ptr<dds::Subscription<PoseStamped>> pose_sub_;

@@ -6,9 +6,11 @@
 #include <palpate/base/data_path.hpp>
 #include <palpate/framework/component.hpp>
 
+#include <chrono>
 #include <map>
 #include <memory>
 #include <string>
+#include <thread>
 
 namespace palpate::test {
 
@@ -44,6 +46,17 @@ inline std::unique_ptr<Component> start(const ComponentContext& c) {
   comp->configure();
   comp->activate();
   return comp;
+}
+
+/// Polls `pred` every 5 ms until it holds or `timeout_s` passes; returns its last value.
+template <class Pred>
+bool wait_until(Pred pred, double timeout_s = 5.0) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return pred();
 }
 
 }  // namespace palpate::test

@@ -125,6 +125,48 @@ TEST(CollisionComponent, ScenesFromTopicsAddRejectReplaceAndRemove) {
   comp->deactivate();
 }
 
+TEST(CollisionComponent, ALateJoinerGetsTheWholeSceneAndSeesRemovals) {
+  auto comp = create_component(context("CT4", "{scene: '', strategy: nearest}"));
+  comp->configure();
+  comp->activate();
+  dds::Publisher<SceneMesh> meshes(*participant(), "/CT4/scene_mesh", qos()->profile("scene"));
+  const auto part = [](const std::string& id, uint32_t revision, double z) {
+    SceneMesh m = plate(revision, z);
+    m.id(id);
+    return m;
+  };
+  ASSERT_TRUE(test::wait_until([&] { return meshes.matched() > 0; }));
+  for (const char* id : {"organ", "rib", "wall"}) {
+    meshes.publish(part(id, 1, 0.01 * (id[0] - 'a')));
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  // Wait for the announcement of all three (at most once a second), then join late.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  using Scene = palpate_msgs::msg::dds_::Scene_;
+  dds::Subscription<Scene> late(*participant(), "/CT4/scene", qos()->profile("scene"));
+  const auto ids = [&] {
+    std::vector<std::string> v;
+    const auto l = late.latest();
+    if (l.sample)
+      for (const auto& m : l.sample->meshes()) v.push_back(m.id());
+    return v;
+  };
+  ASSERT_TRUE(test::wait_until([&] { return ids().size() == 3; }, 5.0)) << ids().size() << " part(s)";
+  EXPECT_EQ(ids(), (std::vector<std::string>{"organ", "rib", "wall"}));
+  const uint32_t revision = late.latest().sample->revision();
+  EXPECT_EQ(late.latest().sample->meshes()[1].mesh().triangles().size(), 800u);
+  // Remove one: the late joiner learns it from the next whole scene.
+  SceneMesh removal;
+  removal.id("rib");
+  removal.revision(2);
+  removal.pose().orientation().w(1);
+  meshes.publish(removal);
+  ASSERT_TRUE(test::wait_until([&] { return ids().size() == 2; }, 5.0)) << ids().size() << " part(s)";
+  EXPECT_EQ(ids(), (std::vector<std::string>{"organ", "wall"}));
+  EXPECT_GT(late.latest().sample->revision(), revision);
+  comp->deactivate();
+}
+
 TEST(CollisionComponent, ABadSceneFileIsAConfigurationErrorNamingIt) {
   auto comp = create_component(context("CT2", "{scene: config/scenes/missing.yaml}"));
   try {

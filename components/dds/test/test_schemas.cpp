@@ -55,3 +55,27 @@ TEST(Ros2msgSchema, EveryTypeHasOneAndUnknownHasNone) {
   }
   EXPECT_EQ(palpate::msgs::ros2msg_schema("nope_msgs/msg/Nope"), nullptr);
 }
+
+TEST(Ros2msgSchema, MarkerAndTfAsRos2Has) {
+  // visualization_msgs/Marker (ROS 2 Humble and later) and tf2_msgs/TFMessage, fields only.
+  const std::string marker =
+      "std_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\ngeometry_msgs/Pose pose\n"
+      "geometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\nbuiltin_interfaces/Duration lifetime\nbool frame_locked\n"
+      "geometry_msgs/Point[] points\nstd_msgs/ColorRGBA[] colors\nstring texture_resource\n"
+      "sensor_msgs/CompressedImage texture\nvisualization_msgs/UVCoordinate[] uv_coordinates\nstring text\n"
+      "string mesh_resource\nvisualization_msgs/MeshFile mesh_file\nbool mesh_use_embedded_materials";
+  const std::string s = palpate::msgs::ros2msg_schema("visualization_msgs/msg/Marker");
+  ASSERT_EQ(s.substr(0, marker.size()), marker);
+  for (const char* dep : {"MSG: std_msgs/ColorRGBA\nfloat32 r\nfloat32 g\nfloat32 b\nfloat32 a",
+                          "MSG: builtin_interfaces/Duration\nint32 sec\nuint32 nanosec",
+                          "MSG: sensor_msgs/CompressedImage\nstd_msgs/Header header\nstring format\nuint8[] data",
+                          "MSG: visualization_msgs/UVCoordinate\nfloat32 u\nfloat32 v",
+                          "MSG: visualization_msgs/MeshFile\nstring filename\nuint8[] data"})
+    EXPECT_NE(s.find(dep), std::string::npos) << dep;
+  // Each dependency once, though Header is used by Marker and by CompressedImage.
+  EXPECT_EQ(s.find("MSG: std_msgs/Header"), s.rfind("MSG: std_msgs/Header"));
+  EXPECT_EQ(std::string(palpate::msgs::ros2msg_schema("visualization_msgs/msg/MarkerArray")).substr(0, 37),
+            "visualization_msgs/Marker[] markers\n=");
+  EXPECT_EQ(std::string(palpate::msgs::ros2msg_schema("tf2_msgs/msg/TFMessage")).substr(0, 46),
+            "geometry_msgs/TransformStamped[] transforms\n==");
+}

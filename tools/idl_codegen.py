@@ -20,25 +20,19 @@ import os
 import re
 import sys
 
-PRIMITIVES = {
-    "boolean": "bool", "octet": "uint8_t", "char": "char",
-    "int8": "int8_t", "uint8": "uint8_t", "int16": "int16_t", "uint16": "uint16_t",
-    "int32": "int32_t", "uint32": "uint32_t", "int64": "int64_t", "uint64": "uint64_t",
-    "short": "int16_t", "unsigned short": "uint16_t", "long": "int32_t",
-    "unsigned long": "uint32_t", "long long": "int64_t", "unsigned long long": "uint64_t",
-    "float": "float", "double": "double", "string": "std::string",
+# IDL primitive → (C++ type, ROS 2 .msg type).
+PRIMITIVE_TYPES = {
+    "boolean": ("bool", "bool"), "octet": ("uint8_t", "byte"), "char": ("char", "char"),
+    "int8": ("int8_t", "int8"), "uint8": ("uint8_t", "uint8"), "int16": ("int16_t", "int16"),
+    "uint16": ("uint16_t", "uint16"), "int32": ("int32_t", "int32"), "uint32": ("uint32_t", "uint32"),
+    "int64": ("int64_t", "int64"), "uint64": ("uint64_t", "uint64"),
+    "short": ("int16_t", "int16"), "unsigned short": ("uint16_t", "uint16"), "long": ("int32_t", "int32"),
+    "unsigned long": ("uint32_t", "uint32"), "long long": ("int64_t", "int64"),
+    "unsigned long long": ("uint64_t", "uint64"),
+    "float": ("float", "float32"), "double": ("double", "float64"), "string": ("std::string", "string"),
 }
-
-
-# IDL primitive → ROS 2 .msg primitive.
-MSG_PRIMITIVES = {
-    "boolean": "bool", "octet": "byte", "char": "char",
-    "int8": "int8", "uint8": "uint8", "int16": "int16", "uint16": "uint16",
-    "int32": "int32", "uint32": "uint32", "int64": "int64", "uint64": "uint64",
-    "short": "int16", "unsigned short": "uint16", "long": "int32",
-    "unsigned long": "uint32", "long long": "int64", "unsigned long long": "uint64",
-    "float": "float32", "double": "float64", "string": "string",
-}
+PRIMITIVES = {idl: cpp for idl, (cpp, _) in PRIMITIVE_TYPES.items()}
+MSG_PRIMITIVES = {idl: msg for idl, (_, msg) in PRIMITIVE_TYPES.items()}
 
 
 class IdlError(Exception):

@@ -105,7 +105,6 @@ int main(int argc, char** argv) {
     std::vector<ContactRow> contacts;
     std::vector<WrenchRow> wrenches;
     std::vector<StatusRow> statuses;
-    std::map<std::string, SceneMesh> scene;
     contacts.reserve(100000);
     wrenches.reserve(100000);
     std::string strategy;
@@ -134,13 +133,8 @@ int main(int argc, char** argv) {
                                    statuses.push_back({now_s(), s.name(), s.state(), s.last_error(), s.rate_measured_hz(),
                                                        s.latency_median_s(), s.latency_p99_s(), s.cycles(), s.deadline_misses()});
                                  });
-    // The newest Scene is the whole scene: parts missing from it were removed.
-    dds::Subscription<Scene> sm(*p, "/palpate/scene", qos.for_topic("/palpate/scene", "scene"),
-                                [&](const Scene& s, const dds::SampleInfo&) {
-                                  std::lock_guard<std::mutex> l(m);
-                                  scene.clear();
-                                  for (const auto& mesh : s.meshes()) scene[mesh.id()] = mesh;
-                                });
+    // The newest Scene is the whole scene (parts missing from it were removed): read at the end.
+    dds::Subscription<Scene> scene_sub(*p, "/palpate/scene", qos.for_topic("/palpate/scene", "scene"));
     double t0 = now_s();
     if (from_first) {
       while (!g_stop && now_s() - t0 < 60) {
@@ -234,11 +228,14 @@ int main(int argc, char** argv) {
       for (const auto& r : statuses)
         s << r.t_rx << ',' << r.name << ',' << r.state << ',' << r.rate << ',' << r.cycles << ',' << r.misses << ','
           << r.lat_med << ',' << r.lat_p99 << ",\"" << r.last_error << "\"\n";
-      for (const auto& [id, mesh] : scene) {
+      const dds::Latest<Scene> scene = scene_sub.latest();
+      const std::vector<SceneMesh> no_meshes;
+      const std::vector<SceneMesh>& meshes = scene.sample ? scene.sample->meshes() : no_meshes;
+      for (const SceneMesh& mesh : meshes) {
         Eigen::Isometry3d X_SK = Eigen::Isometry3d::Identity();
         if (!from_msg(mesh.pose(), X_SK)) continue;  // a malformed pose: nothing to place
-        std::ofstream f(out_dir + "/scene_" + id + ".obj");
-        f << "# " << id << " in " << mesh.header().frame_id() << " (m), recorded from /palpate/scene\n";
+        std::ofstream f(out_dir + "/scene_" + mesh.id() + ".obj");
+        f << "# " << mesh.id() << " in " << mesh.header().frame_id() << " (m), recorded from /palpate/scene\n";
         for (const auto& v : mesh.mesh().vertices()) {
           const Eigen::Vector3d p_S = X_SK * get_xyz(v);
           f << "v " << p_S.x() << ' ' << p_S.y() << ' ' << p_S.z() << '\n';
@@ -247,7 +244,7 @@ int main(int argc, char** argv) {
           f << "f " << tri.vertex_indices()[0] + 1 << ' ' << tri.vertex_indices()[1] + 1 << ' ' << tri.vertex_indices()[2] + 1 << '\n';
       }
       std::cout << "recorded " << contacts.size() << " contact and " << wrenches.size() << " wrench samples, "
-                << scene.size() << " scene mesh(es) in " << out_dir << "\n";
+                << meshes.size() << " scene mesh(es) in " << out_dir << "\n";
     }
     return contacts.empty() ? 1 : 0;
   } catch (const std::exception& e) {

@@ -49,6 +49,13 @@ std::string qos_file(const Options& o) {
   return palpate::data_dir() + "/config/qos.yaml";
 }
 
+/// The QoS file with the process's overrides from its spec.
+std::shared_ptr<palpate::dds::QosConfig> load_qos(const Options& o, const palpate::ProcessSpec& spec) {
+  auto qos = std::make_shared<palpate::dds::QosConfig>(palpate::dds::QosConfig::load_file(qos_file(o)));
+  for (const auto& [topic, profile] : spec.qos_overrides) qos->assign(topic, profile);
+  return qos;
+}
+
 palpate::dds::ParticipantOptions participant_options(const Options& o, const palpate::dds::QosConfig& qos,
                                                      const std::string& process) {
   using namespace palpate;
@@ -108,8 +115,7 @@ int run(const Options& o, palpate::ProcessSpec spec) {
   std::vector<std::unique_ptr<Component>> components;
   std::shared_ptr<dds::Participant> participant;
   try {
-    auto qos = std::make_shared<dds::QosConfig>(dds::QosConfig::load_file(qos_file(o)));
-    for (const auto& [topic, profile] : spec.qos_overrides) qos->assign(topic, profile);
+    auto qos = load_qos(o, spec);
     participant = dds::Participant::create(participant_options(o, *qos, spec.process));
     for (const auto& c : spec.components)
       components.push_back(create_component(context_from(c, spec.process, participant, qos)));
@@ -182,26 +188,21 @@ int main(int argc, char** argv) {
     return 0;
   }
   try {
-    if (!o.describe.empty()) {
-      std::vector<std::string> types = o.describe == "all" ? registered_components() : std::vector<std::string>{o.describe};
-      ProcessSpec spec;
+    ProcessSpec spec;
+    if (!o.describe.empty()) {  // registered types with their defaults
       spec.process = "describe";
-      for (const auto& t : types) spec.components.push_back({t, t.substr(t.rfind(':') + 1), YAML::Node(YAML::NodeType::Map), {}});
-      const auto qos = std::make_shared<dds::QosConfig>(dds::QosConfig::load_file(qos_file(o)));
-      print_description(describe(spec, qos, describe_participant_options(participant_options(o, *qos, "describe"))),
-                        o.json, std::cout);
-      return 0;
-    }
-    if (o.spec.empty() == o.component.empty()) {
+      for (const auto& t : o.describe == "all" ? registered_components() : std::vector<std::string>{o.describe})
+        spec.components.push_back(single_component_spec(t, "", "").components.front());
+    } else if (o.spec.empty() == o.component.empty()) {
       log()->error("give either --spec FILE or --component TYPE (see --help)");
       return 2;
+    } else {
+      spec = o.spec.empty() ? single_component_spec(o.component, o.name, o.params) : load_process_spec(o.spec);
     }
-    ProcessSpec spec = o.spec.empty() ? single_component_spec(o.component, o.name, o.params) : load_process_spec(o.spec);
-    if (o.ports_json) {
-      auto qos = std::make_shared<dds::QosConfig>(dds::QosConfig::load_file(qos_file(o)));
-      for (const auto& [topic, profile] : spec.qos_overrides) qos->assign(topic, profile);
+    if (!o.describe.empty() || o.ports_json) {
+      const auto qos = load_qos(o, spec);
       print_description(describe(spec, qos, describe_participant_options(participant_options(o, *qos, spec.process))),
-                        true, std::cout);
+                        o.json || o.ports_json, std::cout);
       return 0;
     }
     return run(o, std::move(spec));

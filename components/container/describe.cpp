@@ -15,21 +15,12 @@ dds::ParticipantOptions describe_participant_options(dds::ParticipantOptions opt
   return options;
 }
 
-std::string ros_type_name(const std::string& dds_name) {
-  std::string s = dds_name;
-  const std::string mid = "::msg::dds_::";
-  if (const auto at = s.find(mid); at != std::string::npos) s.replace(at, mid.size(), "/msg/");
-  if (!s.empty() && s.back() == '_') s.pop_back();
-  return s;
-}
-
 namespace {
 
-nlohmann::json port_json(const std::string& port, const std::string& topic, const std::string& dds_type,
-                         bool output, const std::string& qos, CallbackKind callback) {
-  nlohmann::json j{{"port", port}, {"topic", topic}, {"type", dds_type}, {"ros_type", ros_type_name(dds_type)},
-                   {"direction", output ? "out" : "in"}, {"qos", qos}};
-  if (!output) j["callback"] = to_string(callback);
+nlohmann::json port_json(const PortInfo& p) {
+  nlohmann::json j{{"port", p.name},          {"topic", p.topic},   {"type", p.type_name},
+                   {"ros_type", p.ros_type_name}, {"direction", p.output ? "out" : "in"}, {"qos", p.qos_profile}};
+  if (!p.output) j["callback"] = to_string(p.callback);
   return j;
 }
 
@@ -60,16 +51,17 @@ nlohmann::json describe(const ProcessSpec& spec, const std::shared_ptr<dds::QosC
     nlohmann::json j{{"name", c.name}, {"type", c.type}, {"ports", nlohmann::json::array()},
                      {"parameters", nlohmann::json::array()}};
     for (const auto& p : component->ports())
-      j["ports"].push_back(port_json(p.name, p.topic, p.type_name, p.output, p.qos_profile, p.callback));
+      j["ports"].push_back(port_json(p));
     for (const auto& p : component->parameters().specs())
       j["parameters"].push_back({{"name", p.name}, {"type", p.type}, {"unit", p.unit}, {"bounds", bounds(p)},
                                  {"default", p.default_value}, {"description", p.description}});
     out["components"].push_back(std::move(j));
   }
   const auto& status = qos->for_topic(kStatusTopic, "default");
+  const dds::TypeSupport& status_type = dds::type_support<palpate_msgs::msg::dds_::ComponentStatus_>();
   out["container_ports"] = nlohmann::json::array(
-      {port_json("status", kStatusTopic, dds::type_support<palpate_msgs::msg::dds_::ComponentStatus_>().dds_name,
-                 true, status.name, CallbackKind::none)});
+      {port_json({"status", kStatusTopic, status_type.dds_name, status_type.ros_name, true, status.name,
+                  CallbackKind::none, {}})});
   return out;
 }
 

@@ -22,7 +22,4 @@ nlohmann::json describe(const ProcessSpec& spec, const std::shared_ptr<dds::QosC
 
 void print_description(const nlohmann::json& description, bool as_json, std::ostream& out);
 
-/// "sensor_msgs::msg::dds_::JointState_" → "sensor_msgs/msg/JointState".
-std::string ros_type_name(const std::string& dds_name);
-
 }  // namespace palpate

@@ -50,7 +50,8 @@ class MtmControl : public Component {
     cp.fade_s = params().declare("fade_s", 0.1, "s", 0.001, 5, "fade time of stale or bad input");
     const std::string fixture = params().declare_string("fixture", "none", "virtual fixture in M instead of contacts",
                                                         {"none", "plane"});
-    const Eigen::Vector3d p_MoW_M = params().declare_vector3("plane_point", {0, -0.385, 0}, "m", -2, 2, "a point of the plane, in M");
+    const Eigen::Vector3d p_MoQ_M = params().declare_vector3("plane_point", {0, -0.385, 0}, "m", -2, 2,
+                                                            "a point Q of the plane, in M");
     const Eigen::Vector3d n_M = params().declare_vector3("plane_normal", Eigen::Vector3d::UnitY(), "", -1, 1, "normal to the free side, in M");
     cp.R_MS = params().declare_rotation("R_MS", Eigen::Matrix3d::Identity(), "rotation of S in M");
 
@@ -67,7 +68,7 @@ class MtmControl : public Component {
     controller_ = std::make_unique<control::StiffnessController>(*model_, pi, cp);
     use_fixture_ = fixture == "plane";
     if (use_fixture_ && n_M.norm() < 1e-6) throw ParameterError(context().name + ": plane_normal is zero");
-    wall_ = control::PlaneFixture{p_MoW_M, n_M.normalized()};
+    wall_ = control::PlaneFixture{p_MoQ_M, n_M.normalized()};
     q_ = Eigen::VectorXd::Zero(n);
     qd_ = Eigen::VectorXd::Zero(n);
     data_ = std::make_unique<robot::Data>(*model_);

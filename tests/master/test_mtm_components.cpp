@@ -30,15 +30,7 @@ std::unique_ptr<Component> make(const std::string& type, const std::string& ns, 
   for (const auto& port : ports) remap[port] = "/" + ns + "/" + port;
   return test::start(test::context(participant(), type, params, remap));
 }
-template <class P>
-bool wait_for(P pred, double s = 5) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(s);
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return pred();
-}
+using test::wait_until;
 JointState efforts(std::vector<double> e) {
   JointState js;
   js.effort(e);
@@ -53,7 +45,7 @@ TEST(MtmSimComponent, AppliesEffortsAndZeroesThemWhenCommandsStop) {
   dds::Publisher<JointState> cmd(*participant(), "/MTMA/servo_jf", qos()->profile("command_reliable"));
   dds::Subscription<JointState> state(*participant(), "/MTMA/measured_js", qos()->profile("loop"));
   const std::vector<double> e = {0.1, 0.5, 0.2, 0.01, 0.0, 0.0, 0.0};
-  ASSERT_TRUE(wait_for([&] { return cmd.matched() > 0 && state.matched() > 0; }));
+  ASSERT_TRUE(wait_until([&] { return cmd.matched() > 0 && state.matched() > 0; }));
   const auto applied = [&](const std::vector<double>& want) {
     const auto l = state.latest();
     return l.sample && l.sample->effort() == want;
@@ -64,7 +56,7 @@ TEST(MtmSimComponent, AppliesEffortsAndZeroesThemWhenCommandsStop) {
   }
   EXPECT_TRUE(applied(e));
   // Commands stop: within the timeout (+ margin) the applied effort is zero.
-  EXPECT_TRUE(wait_for([&] { return applied(std::vector<double>(7, 0.0)); }, 0.5));
+  EXPECT_TRUE(wait_until([&] { return applied(std::vector<double>(7, 0.0)); }, 0.5));
   // A command of the wrong size or with NaN is dropped, not applied.
   // (Commands are a latest-value input read once per update, so space them out.)
   cmd.publish(efforts({1, 2, 3}));
@@ -87,7 +79,7 @@ TEST(MtmControlComponent, OneCommandPerSampleWithItsStampAndGravity) {
                                       std::lock_guard<std::mutex> lock(m);
                                       got.push_back(js);
                                     });
-  ASSERT_TRUE(wait_for([&] { return state.matched() > 0 && cmd.matched() > 0; }));
+  ASSERT_TRUE(wait_until([&] { return state.matched() > 0 && cmd.matched() > 0; }));
   JointState js;
   const std::vector<double> q = {0.1, 0.3, -0.2, 0.4, 0.1, 0.0, 0.2};
   js.position(q);
@@ -101,7 +93,7 @@ TEST(MtmControlComponent, OneCommandPerSampleWithItsStampAndGravity) {
   }
   js.position({1, 2});  // malformed: ignored
   state.publish(js);
-  ASSERT_TRUE(wait_for([&] {
+  ASSERT_TRUE(wait_until([&] {
     std::lock_guard<std::mutex> lock(m);
     return got.size() >= 5;
   }));
@@ -140,7 +132,7 @@ TEST(MtmControlComponent, AnErrorTransitionCommandsZeroEffortAndStopsCommanding)
                                       std::lock_guard<std::mutex> lock(m);
                                       got.push_back(js);
                                     });
-  ASSERT_TRUE(wait_for([&] { return state.matched() > 0 && cmd.matched() > 0; }));
+  ASSERT_TRUE(wait_until([&] { return state.matched() > 0 && cmd.matched() > 0; }));
   JointState js;
   js.position({0.1, 0.3, -0.2, 0.4, 0.1, 0.0, 0.2});
   js.velocity(std::vector<double>(7, 0.0));
@@ -150,7 +142,7 @@ TEST(MtmControlComponent, AnErrorTransitionCommandsZeroEffortAndStopsCommanding)
     return got.size();
   };
   state.publish(js);
-  ASSERT_TRUE(wait_for([&] { return count() >= 1; }));
+  ASSERT_TRUE(wait_until([&] { return count() >= 1; }));
   {
     std::lock_guard<std::mutex> lock(m);
     double norm = 0;
@@ -160,7 +152,7 @@ TEST(MtmControlComponent, AnErrorTransitionCommandsZeroEffortAndStopsCommanding)
   ctl->fail("test: contact source declared dead");
   EXPECT_EQ(ctl->state(), LifecycleState::error);
   // The safe state: one all-zero effort command...
-  ASSERT_TRUE(wait_for([&] { return count() >= 2; }));
+  ASSERT_TRUE(wait_until([&] { return count() >= 2; }));
   const size_t after_fail = count();
   {
     std::lock_guard<std::mutex> lock(m);
@@ -185,7 +177,7 @@ TEST(MtmControlComponent, TheLoopPathAddsNoAllocationToTheVendors) {
   auto ctl = make("palpate::MtmControl", "MTMC", "{}", {"measured_js", "servo_jf", "contact"});
   dds::Publisher<JointState> state(*participant(), "/MTMC/measured_js", qos()->profile("loop"));
   dds::Subscription<JointState> cmd(*participant(), "/MTMC/servo_jf", qos()->profile("command_reliable"));
-  ASSERT_TRUE(wait_for([&] { return state.matched() > 0 && cmd.matched() > 0; }));
+  ASSERT_TRUE(wait_until([&] { return state.matched() > 0 && cmd.matched() > 0; }));
   JointState js;
   js.name(std::vector<std::string>{"a", "b", "c", "d", "e", "f", "g"});
   js.position({0.1, 0.3, -0.2, 0.4, 0.1, 0.0, 0.2});
@@ -214,7 +206,7 @@ TEST(MtmControlComponent, TheLoopPathAddsNoAllocationToTheVendors) {
   // best-effort write and delivery, one reliable write and delivery, same QoS — through a
   // relay written against raw Fast DDS. palpate's path may not allocate more than that.
   test::RawFastRelay raw(52, "rt/MTMC/raw_a", "rt/MTMC/raw_b");
-  ASSERT_TRUE(wait_for([&] { return raw.matched(); }));
+  ASSERT_TRUE(wait_until([&] { return raw.matched(); }));
   for (unsigned k = 0; k < 200; ++k) raw.publish_a(k);
   size_t raw_allocations = 0;
   {
@@ -244,7 +236,7 @@ TEST(MtmControlComponent, ServoCfModeSendsABodyWrenchAndAsksForGravityCompensati
                   "{mode: servo_cf, fixture: plane, plane_point: [0, -0.30, 0], K: [400, 400, 400]}",
                   {"measured_js", "servo_cf", "use_gravity_compensation", "contact"});
   dds::Publisher<JointState> state(*participant(), "/MTMD/measured_js", qos()->profile("loop"));
-  ASSERT_TRUE(wait_for([&] { return state.matched() > 0 && cf.matched() > 0; }));
+  ASSERT_TRUE(wait_until([&] { return state.matched() > 0 && cf.matched() > 0; }));
   JointState js;
   js.position({0, 0, 0.2, 0, 0, 0, 0});  // handle at y ≈ −0.327: 2.7 cm inside the wall
   js.velocity(std::vector<double>(7, 0.0));
@@ -253,7 +245,7 @@ TEST(MtmControlComponent, ServoCfModeSendsABodyWrenchAndAsksForGravityCompensati
     state.publish(js);
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
-  ASSERT_TRUE(wait_for([&] { return cf.latest().sample != nullptr; }));
+  ASSERT_TRUE(wait_until([&] { return cf.latest().sample != nullptr; }));
   const auto& w = cf.latest().sample->wrench().force();
   const double F = std::sqrt(w.x() * w.x() + w.y() * w.y() + w.z() * w.z());
   EXPECT_NEAR(F, 6.0, 1e-6) << "400 N/m × 2.7 cm saturates at max_force (6 N)";

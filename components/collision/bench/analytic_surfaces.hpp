@@ -22,8 +22,6 @@ using palpate::geometry::fixtures::uv_sphere;
 constexpr double kRadius_m = 0.015;      // SPR radius r (the paper's)
 constexpr double kDepth_m = 0.003;       // pressed depth d while sliding
 
-// winding), and a path on the surface parametrised by lambda in [0, 1].
-
 struct SurfacePoint {
   Vector3d p_SoP_S;  // point on the analytic surface (m)
   Vector3d n_S;      // outward unit normal there

@@ -246,7 +246,9 @@ TEST(LiveScene, StopEndsTheBuilderLoopAndResumeLetsANewOneWait) {
   LiveScene s(nearest_options(), {});
   EXPECT_TRUE(s.wait(std::chrono::milliseconds(1)));
   s.stop();
-  EXPECT_FALSE(s.wait(std::chrono::milliseconds(200)));  // at once, not after the timeout
+  const auto t_stop = std::chrono::steady_clock::now();
+  EXPECT_FALSE(s.wait(std::chrono::milliseconds(2000)));
+  EXPECT_LT(std::chrono::steady_clock::now() - t_stop, std::chrono::milliseconds(1000)) << "at once, not at the timeout";
   s.resume();
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_TRUE(s.wait(std::chrono::milliseconds(30)));

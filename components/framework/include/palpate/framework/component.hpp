@@ -62,7 +62,8 @@ const char* to_string(CallbackKind kind);
 struct PortInfo {
   std::string name;
   std::string topic;
-  std::string type_name;
+  std::string type_name;      ///< DDS type name, e.g. "sensor_msgs::msg::dds_::JointState_"
+  std::string ros_type_name;  ///< the same type as ROS names it, e.g. "sensor_msgs/msg/JointState"
   bool output = false;
   std::string qos_profile;
   CallbackKind callback = CallbackKind::none;  ///< subscriptions only
@@ -131,8 +132,8 @@ class Component {
     const dds::QosProfile& qos = context_.qos->for_topic(topic, qos_profile);
     auto pub = std::make_unique<dds::Publisher<T>>(*context_.participant, topic, qos);
     const dds::Publisher<T>* raw = pub.get();
-    ports_.push_back({port, topic, dds::type_support<T>().dds_name, true, qos.name, CallbackKind::none,
-                      [raw] { return raw->status(); }});
+    ports_.push_back({port, topic, dds::type_support<T>().dds_name, dds::type_support<T>().ros_name, true, qos.name,
+                      CallbackKind::none, [raw] { return raw->status(); }});
     return pub;
   }
 
@@ -146,8 +147,8 @@ class Component {
     auto sub = std::make_unique<dds::Subscription<T>>(*context_.participant, topic, qos,
                                                       std::move(callback));
     const dds::Subscription<T>* raw = sub.get();
-    ports_.push_back({port, topic, dds::type_support<T>().dds_name, false, qos.name, declared,
-                      [raw] { return raw->status(); }});
+    ports_.push_back({port, topic, dds::type_support<T>().dds_name, dds::type_support<T>().ros_name, false, qos.name,
+                      declared, [raw] { return raw->status(); }});
     return sub;
   }
 

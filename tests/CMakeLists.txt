@@ -98,3 +98,9 @@ set_tests_properties(install.relocated PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
 add_test(NAME graph.describe
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/graph/test_describe.py $<TARGET_FILE:palpate_container>)
 set_tests_properties(graph.describe PROPERTIES TIMEOUT 120)
+
+# The live view (issue 10): Foxglove's client and headless Chromium against a running loop.
+add_test(NAME view.live
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/view/test_view_live.py
+                 $<TARGET_FILE:palpate_container> ${PROJECT_SOURCE_DIR}/tests/checkers)
+set_tests_properties(view.live PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE)

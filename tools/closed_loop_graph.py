@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Writes a closed-loop graph file (bringup/closed_loop.yaml is its default output).
 
-usage: closed_loop_graph.py [--scene FILE] [--strategy NAME] [--backend fastdds|cyclonedds|mixed]
+usage: closed_loop_graph.py [--scene FILE] [--strategy NAME] [--backend fastdds|cyclonedds|mixed] [--view PORT]
                             [--composed] [--sensed [--sensor camera|none]] [--domain N] [--radius M]
                             [--out FILE]
 
@@ -101,11 +101,20 @@ PERCEPTION = """\
           organized_step: 2
           max_edge_m: 0.006
 """
+VIEW = """\
+  - name: view
+    backend: {view_backend}
+    components:
+      - type: palpate::View
+        name: view
+        parameters:
+          port: {port}
+"""
 MIXED = {"mtm": "fastdds", "control": "cyclonedds", "teleop": "cyclonedds", "psm": "fastdds",
          "collision": "fastdds"}
 
 
-def graph(scene, strategy, backend, composed, domain, radius, sensed=False, sensor="camera"):
+def graph(scene, strategy, backend, composed, domain, radius, sensed=False, sensor="camera", view_port=None):
     vendors = {"mixed": ", mixing both vendors", "fastdds": " on Fast DDS",
                "cyclonedds": " on Cyclone DDS"}[backend]
     out = HEADER.format(layout="all components in one process" if composed else "one component per process",
@@ -116,6 +125,9 @@ def graph(scene, strategy, backend, composed, domain, radius, sensed=False, sens
         if sensor == "camera":
             sensing += CAMERA.format(scene=scene, camera_backend="cyclonedds" if backend == "mixed" else backend)
         sensing += PERCEPTION.format(perception_backend="fastdds" if backend == "mixed" else backend)
+    if view_port is not None:
+        # The live view in a process of its own: never on the loop, whatever it serves.
+        sensing += VIEW.format(view_backend="cyclonedds" if backend == "mixed" else backend, port=view_port)
     if composed:
         b = "fastdds" if backend == "mixed" else backend
         out += f"  - name: loop\n    backend: {b}\n"
@@ -143,9 +155,11 @@ def main():
     ap.add_argument("--sensor", default="camera", choices=["camera", "none"])
     ap.add_argument("--domain", type=int, default=23)
     ap.add_argument("--radius", type=float, default=0.015)
+    ap.add_argument("--view", type=int, default=None, metavar="PORT",
+                    help="add the live view (palpate::View) serving on this port")
     ap.add_argument("--out", default="-")
     a = ap.parse_args()
-    text = graph(a.scene, a.strategy, a.backend, a.composed, a.domain, a.radius, a.sensed, a.sensor)
+    text = graph(a.scene, a.strategy, a.backend, a.composed, a.domain, a.radius, a.sensed, a.sensor, a.view)
     if a.out == "-":
         sys.stdout.write(text)
     else:

@@ -84,8 +84,8 @@ class View : public Component {
     char live_template[] = "/tmp/palpate_view_XXXXXX";
     if (!mkdtemp(live_template)) throw std::runtime_error("view: cannot make a directory for the live scene");
     live_dir_ = live_template;
-    options_.http_mounts = {{"/live/", live_dir_.string()},
-                            {"/three/", "/usr/share/javascript/three"},
+    options_.http_mounts = {{"/live", live_dir_.string()},
+                            {"/three", "/usr/share/javascript/three"},
                             {"/", page_dir_}};
     server_ = std::make_unique<view::FoxgloveServer>(options_);
     state_channel_ = server_->add_channel({"/palpate/view/state", "json", "palpate_view/State", kStateSchema, "jsonschema"});

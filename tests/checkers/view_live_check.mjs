@@ -1,0 +1,61 @@
+// A Foxglove client (Foxglove's own @foxglove/ws-protocol, over `ws`) against palpate's live
+// view: waits for the channels of the topics named, subscribes to them, decodes each
+// message with @foxglove/rosmsg2-serialization from the schema text the server advertised
+// (ros2msg) or as JSON, and prints one JSON line: per topic the channel, the message count
+// and the first and last decoded messages.
+// usage: node view_live_check.mjs ws://127.0.0.1:PORT --topics /a,/b [--messages N] [--timeout S]
+import wsProtocol from '@foxglove/ws-protocol';
+import { parse } from '@foxglove/rosmsg';
+import { MessageReader } from '@foxglove/rosmsg2-serialization';
+import WebSocket from 'ws';
+
+const { FoxgloveClient } = wsProtocol;  // a CommonJS package
+
+const args = process.argv.slice(2);
+const opt = (name, def) => { const i = args.indexOf('--' + name); return i >= 0 ? args[i + 1] : def; };
+const topics = opt('topics', '').split(',').filter(Boolean);
+const wanted = Number(opt('messages', '20'));
+const timeoutS = Number(opt('timeout', '30'));
+const result = { server: null, channels: {}, topics: {}, statuses: [] };
+const done = (ok, why) => {
+  console.log(JSON.stringify({ ok, why, ...result }, (k, v) => {
+    if (typeof v === 'bigint') return Number(v);
+    if (ArrayBuffer.isView(v)) return Array.from(v).slice(0, 64);
+    return v;
+  }));
+  process.exit(ok ? 0 : 1);
+};
+setTimeout(() => done(false, 'timed out after ' + timeoutS + ' s'), timeoutS * 1000).unref();
+
+const client = new FoxgloveClient({ ws: new WebSocket(args[0], [FoxgloveClient.SUPPORTED_SUBPROTOCOL]) });
+const readers = new Map();  // subscription id → {topic, decode}
+client.on('error', (e) => done(false, 'client error: ' + e.message));
+client.on('serverInfo', (info) => { result.server = info; });
+client.on('status', (s) => result.statuses.push(s));
+client.on('advertise', (channels) => {
+  for (const ch of channels) {
+    result.channels[ch.topic] = { id: ch.id, encoding: ch.encoding, schemaName: ch.schemaName, schemaEncoding: ch.schemaEncoding };
+    if (!topics.includes(ch.topic) || [...readers.values()].some((r) => r.topic === ch.topic)) continue;
+    let decode;
+    if (ch.encoding === 'cdr') {
+      if (ch.schemaEncoding !== 'ros2msg') done(false, ch.topic + ': schemaEncoding ' + ch.schemaEncoding);
+      const reader = new MessageReader(parse(ch.schema, { ros2: true }));
+      decode = (data) => reader.readMessage(data);
+    } else if (ch.encoding === 'json') {
+      decode = (data) => JSON.parse(new TextDecoder().decode(data));
+    } else {
+      done(false, ch.topic + ': unknown encoding ' + ch.encoding);
+    }
+    readers.set(client.subscribe(ch.id), { topic: ch.topic, decode });
+  }
+});
+client.on('message', ({ subscriptionId, timestamp, data }) => {
+  const r = readers.get(subscriptionId);
+  if (!r) done(false, 'a message for unknown subscription ' + subscriptionId);
+  let msg;
+  try { msg = r.decode(data); } catch (e) { done(false, r.topic + ': does not decode: ' + e.message); }
+  const t = (result.topics[r.topic] ??= { count: 0, first: msg, first_timestamp_ns: Number(timestamp) });
+  t.count++;
+  t.last = msg;
+  if (topics.every((name) => (result.topics[name]?.count ?? 0) >= wanted)) done(true, '');
+});

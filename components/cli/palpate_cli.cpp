@@ -4,10 +4,12 @@
 //   palpate topic info TOPIC        endpoints of a topic: kind, vendor, QoS
 //   palpate topic echo TOPIC [-n N] decoded samples of a known type, as YAML
 //   palpate topic hz TOPIC          rate and period jitter, once a second
+//   palpate bag record|play|info    MCAP recordings (components/bag/README.md)
 // `palpate --help` (and `palpate topic echo --help`) list every option with its default.
 #include <palpate/dds/generic.hpp>
 #include <palpate/msgs.hpp>
 
+#include <palpate/bag/bag_command.hpp>
 #include <palpate/base/command_line.hpp>
 
 #include <algorithm>
@@ -206,7 +208,9 @@ int main(int argc, char** argv) {
     sub->fallthrough();
     sub->add_option("TOPIC", a.topic, "ROS topic name, e.g. /MTMR/measured_js")->required();
   }
+  bag::BagCommand bag_command(app);
   if (const auto status = palpate::parse_command_line(app, argc, argv)) return *status;
+  if (bag_command.selected()) return bag_command.run(a.backend, a.domain);
   for (CLI::App* sub : topic->get_subcommands()) a.command = sub->get_name();
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);

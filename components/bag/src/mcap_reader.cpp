@@ -4,11 +4,18 @@
 #include <palpate/bag/crc32.hpp>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 
 namespace palpate::bag {
 namespace {
 using Kind = McapError::Kind;
+
+std::string opcode_text(uint8_t op) {
+  char b[8];
+  std::snprintf(b, sizeof b, "0x%02X", op);
+  return b;
+}
 
 uint64_t le64(const uint8_t* p) {
   uint64_t v = 0;
@@ -66,7 +73,7 @@ void McapReader::read_strict(const MessageCallback& on_message, ReadStatus& stat
     const uint64_t length = le64(prefix + 1);
     if (length > file_size_ - pos - kRecordPrefixSize)
       throw McapError(Kind::truncated, pos,
-                      "record opcode 0x" + std::to_string(op) + " says " + std::to_string(length) +
+                      "record opcode " + opcode_text(op) + " says " + std::to_string(length) +
                           " bytes, the file has " + std::to_string(file_size_ - pos - kRecordPrefixSize) + " left");
     if (first && op != uint8_t(Opcode::header)) throw McapError(Kind::malformed, pos, "first record is not a Header");
     first = false;

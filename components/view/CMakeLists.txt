@@ -7,9 +7,11 @@ palpate_add_core_library(palpate_view_server
   PRIVATE_LIBS nlohmann_json::nlohmann_json Threads::Threads)
 
 palpate_add_unit_test(view.unit test_view_server
-  SOURCES test/test_foxglove_protocol.cpp test/test_http_files.cpp
-  LIBS palpate_view_server nlohmann_json::nlohmann_json TIMEOUT 60)
+  SOURCES test/test_foxglove_protocol.cpp test/test_http_files.cpp test/test_fanout.cpp test/test_foxglove_server.cpp
+  LIBS palpate_view_server nlohmann_json::nlohmann_json Threads::Threads COUNT_ALLOCATIONS TIMEOUT 60)
 target_compile_definitions(test_view_server PRIVATE PALPATE_VIEW_THREE_DIR="/usr/share/javascript/three")
+# test_fanout.cpp checks the publisher side (src/fanout.hpp) on its own.
+target_include_directories(test_view_server PRIVATE src)
 
 # A server on an ephemeral port with test channels, driven by an independent client
 # (Foxglove's @foxglove/ws-protocol with ws, tests/checkers).

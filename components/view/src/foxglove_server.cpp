@@ -3,6 +3,7 @@
 // post work to the server thread (add/remove channel, wake-ups, shutdown).
 #include "palpate/view/foxglove_server.hpp"
 
+#include <sys/eventfd.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -35,7 +36,7 @@ namespace http_status = websocketpp::http::status_code;
 constexpr std::chrono::milliseconds kSlowClientRetry{5};
 // Control messages (advertise, status) are sent even to a full queue; past this many times
 // the data limit the client is not reading at all and is closed.
-constexpr size_t kHardLimitFactor = 4;
+constexpr size_t kHardLimitFactor = 16;
 constexpr std::chrono::milliseconds kShutdownGrace{1000};
 
 struct Subscription {
@@ -90,6 +91,7 @@ class FoxgloveServer::Impl {
   void send_text(Client& client, const std::string& text);
   void report_error(Client& client, const std::string& text);
   void close_client(Client& client, close_code::value code, const std::string& reason);
+  void wait_for_wake();
   void flush();
   void begin_shutdown();
   void finish_shutdown_when_idle(std::chrono::steady_clock::time_point deadline);
@@ -103,9 +105,14 @@ class FoxgloveServer::Impl {
   WsServer ws_;
   asio::steady_timer retry_timer_{io_};
   asio::steady_timer shutdown_timer_{io_};
+  // publish() wakes the server thread through an eventfd: a write(2) that neither blocks nor
+  // allocates, where asio::post from a foreign thread would allocate its handler.
+  asio::posix::stream_descriptor wake_{io_};
+  int wake_fd_ = -1;  // owned by wake_
+  uint64_t wake_count_ = 0;
   bool retry_armed_ = false;
   bool stopping_ = false;
-  std::atomic<bool> flush_posted_{false};
+  std::atomic<bool> wake_pending_{false};
   std::atomic<uint64_t> refused_clients_{0};
   // Server thread only, except that stats() reads clients_ under clients_mutex_, which the
   // server thread holds while it changes the map or a client's subscriptions.
@@ -153,6 +160,10 @@ FoxgloveServer::Impl::Impl(ServerOptions options, Callbacks callbacks)
   if (ec) throw std::runtime_error("palpate view server: cannot listen on " + where + ": " + ec.message());
   port_ = ws_.get_local_endpoint(ec).port();
   if (ec) throw std::runtime_error("palpate view server: no local endpoint for " + where + ": " + ec.message());
+  wake_fd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+  if (wake_fd_ < 0) throw std::runtime_error(std::string("palpate view server: eventfd: ") + std::strerror(errno));
+  wake_.assign(wake_fd_);
+  wait_for_wake();
   thread_ = std::thread([this] { run(); });
 }
 
@@ -216,7 +227,19 @@ void FoxgloveServer::Impl::remove_channel(uint32_t channel_id) {
 void FoxgloveServer::Impl::publish(uint32_t channel_id, uint64_t timestamp_ns, const uint8_t* data, size_t size) {
   if (!fanout_.publish(channel_id, timestamp_ns, data, size)) return;
   // One wake-up per flush, however many samples arrive before it runs.
-  if (!flush_posted_.exchange(true, std::memory_order_acq_rel)) asio::post(io_, [this] { flush(); });
+  if (!wake_pending_.exchange(true, std::memory_order_acq_rel)) {
+    const uint64_t one = 1;
+    // Cannot fail short of a closed descriptor: the eventfd counter saturates at 2^64 - 2.
+    if (::write(wake_fd_, &one, sizeof one) < 0) wake_pending_.store(false);
+  }
+}
+
+void FoxgloveServer::Impl::wait_for_wake() {
+  wake_.async_read_some(asio::buffer(&wake_count_, sizeof wake_count_), [this](const asio::error_code& ec, size_t) {
+    if (ec) return;  // cancelled: shutting down
+    flush();
+    wait_for_wake();
+  });
 }
 
 ServerStats FoxgloveServer::Impl::stats() const {
@@ -435,7 +458,7 @@ void FoxgloveServer::Impl::close_client(Client& client, close_code::value code, 
 
 void FoxgloveServer::Impl::flush() {
   // Cleared before the scan: a sample published after this line posts another flush.
-  flush_posted_.store(false, std::memory_order_release);
+  wake_pending_.store(false, std::memory_order_release);
   bool some_client_full = false;
   for (auto& [hdl, client] : clients_) {
     if (client->closing) continue;
@@ -466,6 +489,7 @@ void FoxgloveServer::Impl::begin_shutdown() {
   asio::error_code ignored;
   ws_.stop_listening(ignored);
   retry_timer_.cancel();
+  wake_.cancel(ignored);
   for (auto& [hdl, client] : clients_) close_client(*client, close_code::going_away, "server shutting down");
   finish_shutdown_when_idle(std::chrono::steady_clock::now() + kShutdownGrace);
 }

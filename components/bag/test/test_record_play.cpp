@@ -275,3 +275,86 @@ TEST(Play, TruncatedRecordingPlaysWhatIsIntactAndSaysWhereItStopped) {
   EXPECT_LT(r.errors[0].offset(), size * 2 / 3);
   EXPECT_TRUE(wait_until([&] { return received.load() == int(intact.messages); }, 5.0)) << received.load();
 }
+
+// The loop's rate: 10 joint-state topics at 1 kHz and a 20k-point cloud (320 KB) at 30 Hz,
+// zstd, for 3 s. Nothing may be missing, and the figures (size, writer CPU) are printed.
+TEST(Record, LoopRateTenTopicsAt1kHzAndPointCloudsAt30HzLosesNothing) {
+  constexpr int kTopics = 10, kSamples = 3000, kCloudEvery = 33, kPoints = 20000;
+  auto pub_side = participant(dds::Backend::fast_dds, 154, "bag_load_pub");
+  auto rec_side = participant(dds::Backend::cyclone_dds, 154, "bag_load_rec");
+  std::vector<std::unique_ptr<dds::Publisher<JointState>>> pubs;
+  std::vector<std::string> names;
+  for (int k = 0; k < kTopics; ++k) {
+    names.push_back("/bag_load/arm" + std::to_string(k) + "/measured_js");
+    pubs.push_back(std::make_unique<dds::Publisher<JointState>>(*pub_side, names.back(), loop_qos()));
+  }
+  dds::QosProfile cloud_qos = dds::ros2_default();
+  cloud_qos.depth = 30;
+  names.push_back("/bag_load/camera/points");
+  dds::Publisher<sensor_msgs::msg::dds_::PointCloud2_> clouds(*pub_side, names.back(), cloud_qos);
+  sensor_msgs::msg::dds_::PointCloud2_ cloud;
+  cloud.height(1);
+  cloud.width(kPoints);
+  cloud.point_step(16);
+  cloud.row_step(16 * kPoints);
+  cloud.is_dense(true);
+  for (const auto& [name, offset] : std::vector<std::pair<std::string, uint32_t>>{{"x", 0}, {"y", 4}, {"z", 8}}) {
+    sensor_msgs::msg::dds_::PointField_ f;
+    f.name(name);
+    f.offset(offset);
+    f.datatype(7);  // FLOAT32
+    f.count(1);
+    cloud.fields().push_back(f);
+  }
+  cloud.data().resize(16 * kPoints);
+
+  RecorderOptions o;
+  o.output_dir = fresh_dir("load");
+  o.topics = names;
+  Recorder recorder(rec_side, o);
+  ASSERT_TRUE(wait_until([&] { return recorder.topics().size() == names.size(); }, 10.0));
+  ASSERT_TRUE(wait_until([&] {
+    for (auto& p : pubs) if (p->matched() < 1) return false;
+    return clouds.matched() >= 1;
+  }, 10.0));
+
+  int clouds_sent = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < kSamples; ++i) {
+    std::this_thread::sleep_until(t0 + std::chrono::microseconds(1000 * i));
+    for (int k = 0; k < kTopics; ++k) ASSERT_TRUE(pubs[k]->publish(joint_state(k, i)));
+    if (i % kCloudEvery == 0) {
+      cloud.header().stamp().sec(clouds_sent);
+      // Sensor noise does not compress: fill every byte, so zstd's cost is a real one.
+      uint32_t lcg = uint32_t(clouds_sent) * 2654435761u + 1;
+      for (uint8_t& b : cloud.data()) b = uint8_t((lcg = lcg * 1664525u + 1013904223u) >> 24);
+      ASSERT_TRUE(clouds.publish(cloud));
+      ++clouds_sent;
+    }
+  }
+  const double publish_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  wait_until([&] {
+    for (const auto& t : recorder.topics())
+      if (t.received < uint64_t(t.topic == names.back() ? clouds_sent : kSamples)) return false;
+    return true;
+  }, 15.0);
+  const RecorderReport report = recorder.stop();
+  ASSERT_EQ(report.topics.size(), names.size());
+  for (const RecordedTopic& t : report.topics) {
+    const uint64_t sent = uint64_t(t.topic == names.back() ? clouds_sent : kSamples);
+    EXPECT_EQ(t.received, sent) << t.topic;
+    EXPECT_EQ(t.written, sent) << t.topic;
+  }
+  std::cout << "[ bag load ] published for " << publish_s << " s: " << kTopics * kSamples << " joint states + "
+            << clouds_sent << " clouds of " << cloud.data().size() << " B; " << report.files.size() << " file, "
+            << report.bytes << " bytes; writer thread CPU " << report.writer_cpu_s << " s\n";
+  ASSERT_EQ(report.files.size(), 1u);
+  const auto check = test::run_mcap_check(report.files[0]);
+  ASSERT_EQ(check.exit_code, 0) << check.stderr_text;
+  EXPECT_EQ(check.summary["topics"][names.back()]["count"], clouds_sent);
+  EXPECT_EQ(check.summary["topics"][names.back()]["schema"], "sensor_msgs/msg/PointCloud2");
+  EXPECT_EQ(check.summary["topics"][names.back()]["last"]["width"], kPoints);
+  EXPECT_EQ(check.summary["topics"][names.back()]["last"]["data"]["length"], 16 * kPoints);
+  EXPECT_EQ(check.summary["topics"][names[9]]["count"], kSamples);
+  EXPECT_DOUBLE_EQ(check.summary["topics"][names[9]]["last"]["position"][0].get<double>(), position(9, kSamples - 1, 0));
+}

@@ -104,3 +104,9 @@ add_test(NAME view.live
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/view/test_view_live.py
                  $<TARGET_FILE:palpate_container> ${PROJECT_SOURCE_DIR}/tests/checkers)
 set_tests_properties(view.live PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE)
+
+# A run recorded like the demo records it, and its run folder made again from the recording.
+add_test(NAME record.run_folder
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/record/test_run_recording.py
+                 $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate> $<TARGET_FILE:palpate_monitor>)
+set_tests_properties(record.run_folder PROPERTIES TIMEOUT 240)

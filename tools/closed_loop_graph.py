@@ -104,6 +104,7 @@ PERCEPTION = """\
 VIEW = """\
   - name: view
     backend: {view_backend}
+    nice: 10
     components:
       - type: palpate::View
         name: view

@@ -8,6 +8,7 @@ resolved part of each process that a container runs.
         backend: fastdds          # fastdds | cyclonedds (optional)
         restart: on-failure       # never (default) | on-failure | always
         max_restarts: 5           # optional, default 5
+        nice: 10                  # optional, 0..19: a lower CPU priority (the view, recorders)
         qos_overrides: {/topic: profile}   # optional, this process's endpoints only
         components:
           - type: palpate::JointStateSource
@@ -43,7 +44,7 @@ DEFAULT_MAX_RESTARTS = 5
 DOMAIN_MIN, DOMAIN_MAX = 0, 232
 
 TOP_KEYS = ("domain", "qos_file", "processes")
-PROCESS_KEYS = ("name", "backend", "restart", "max_restarts", "components",
+PROCESS_KEYS = ("name", "backend", "restart", "max_restarts", "nice", "components",
                 "command", "env", "qos_overrides")
 COMPONENT_KEYS = ("type", "name", "parameters", "remap")
 SPEC_KEYS = ("process", "components", "qos_overrides")
@@ -218,8 +219,12 @@ def load_graph(path, cli_domain=None, cli_backend=None, environ=None, root=None,
         if not has_components and not has_command:
             fail(key, "process %r needs either 'components' or 'command'" % name)
 
+        nice = p.get("nice", 0)
+        if not _is_int(nice) or not 0 <= nice <= 19:
+            fail(key + ".nice", "expected an integer 0..19 (a lower CPU priority), got %r" % (nice,))
+
         entry = {"name": name, "backend": backend, "restart": restart,
-                 "max_restarts": max_restarts, "env": {}}
+                 "max_restarts": max_restarts, "nice": nice, "env": {}}
 
         if has_components:
             entry["components"] = _components(p["components"], key, name, fail, string_map)

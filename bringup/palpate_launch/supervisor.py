@@ -49,6 +49,9 @@ def build_children(graph, container, spec_files, environ=None):
                 argv += ["--qos", graph["qos"]]
         else:
             argv = list(p["command"])
+        if p.get("nice", 0):
+            # Every thread of the process, the vendor's included, at the lower priority.
+            argv = ["nice", "-n", str(p["nice"])] + argv
         env = dict(environ)
         env.update(p["env"])
         env["PALPATE_DDS_BACKEND"] = p["backend"]

@@ -4,6 +4,9 @@
 // (ros2msg) or as JSON, and prints one JSON line: per topic the channel, the message count
 // and the first and last decoded messages.
 // usage: node view_live_check.mjs ws://127.0.0.1:PORT --topics /a,/b [--messages N] [--timeout S]
+//        node view_live_check.mjs ws://127.0.0.1:PORT --all --duration S
+//   --all --duration S: subscribe to every channel (as a Foxglove user opening every panel
+//   would), decode everything for S seconds, then print the counts (for the cost bench).
 import wsProtocol from '@foxglove/ws-protocol';
 import { parse } from '@foxglove/rosmsg';
 import { MessageReader } from '@foxglove/rosmsg2-serialization';
@@ -16,6 +19,8 @@ const opt = (name, def) => { const i = args.indexOf('--' + name); return i >= 0 
 const topics = opt('topics', '').split(',').filter(Boolean);
 const wanted = Number(opt('messages', '20'));
 const timeoutS = Number(opt('timeout', '30'));
+const all = args.includes('--all');
+const durationS = Number(opt('duration', '0'));
 const result = { server: null, channels: {}, topics: {}, statuses: [] };
 const done = (ok, why) => {
   console.log(JSON.stringify({ ok, why, ...result }, (k, v) => {
@@ -25,7 +30,8 @@ const done = (ok, why) => {
   }));
   process.exit(ok ? 0 : 1);
 };
-setTimeout(() => done(false, 'timed out after ' + timeoutS + ' s'), timeoutS * 1000).unref();
+if (durationS > 0) setTimeout(() => done(true, ''), durationS * 1000).unref();
+else setTimeout(() => done(false, 'timed out after ' + timeoutS + ' s'), timeoutS * 1000).unref();
 
 const client = new FoxgloveClient({ ws: new WebSocket(args[0], [FoxgloveClient.SUPPORTED_SUBPROTOCOL]) });
 const readers = new Map();  // subscription id → {topic, decode}
@@ -35,7 +41,7 @@ client.on('status', (s) => result.statuses.push(s));
 client.on('advertise', (channels) => {
   for (const ch of channels) {
     result.channels[ch.topic] = { id: ch.id, encoding: ch.encoding, schemaName: ch.schemaName, schemaEncoding: ch.schemaEncoding };
-    if (!topics.includes(ch.topic) || [...readers.values()].some((r) => r.topic === ch.topic)) continue;
+    if (!(all || topics.includes(ch.topic)) || [...readers.values()].some((r) => r.topic === ch.topic)) continue;
     let decode;
     if (ch.encoding === 'cdr') {
       if (ch.schemaEncoding !== 'ros2msg') done(false, ch.topic + ': schemaEncoding ' + ch.schemaEncoding);
@@ -57,5 +63,6 @@ client.on('message', ({ subscriptionId, timestamp, data }) => {
   const t = (result.topics[r.topic] ??= { count: 0, first: msg, first_timestamp_ns: Number(timestamp) });
   t.count++;
   t.last = msg;
-  if (topics.every((name) => (result.topics[name]?.count ?? 0) >= wanted)) done(true, '');
+  if (all) { delete t.first; delete t.last; }  // counts only: keep the output small
+  if (!all && topics.every((name) => (result.topics[name]?.count ?? 0) >= wanted)) done(true, '');
 });

@@ -168,6 +168,8 @@ class LauncherTest(unittest.TestCase):
             ("unknown process key", "processes:\n  - name: a\n    flavour: x\n    %s\n" % ok_cmd,
              "processes[0].flavour"),
             ("missing name", "processes:\n  - %s\n" % ok_cmd, "processes[0].name"),
+            ("nice out of range", "processes:\n  - name: a\n    nice: 25\n    %s\n" % ok_cmd,
+             "processes[0].nice"),
             ("invalid name", "processes:\n  - name: 'bad name!'\n    %s\n" % ok_cmd,
              "processes[0].name"),
             ("duplicate name", "processes:\n  - name: a\n    %s\n  - name: a\n    %s\n"
@@ -502,6 +504,22 @@ class LauncherTest(unittest.TestCase):
         first = json.loads(read(self.path("first.json")))
         self.assertEqual(first["PALPATE_DOMAIN_ID"], "42")
         self.assertEqual(first["PALPATE_DDS_BACKEND"], "cyclonedds")
+
+    def test_nice_lowers_the_process_priority(self):
+        dump = "import os, sys; open(sys.argv[1], 'w').write(str(os.getpriority(os.PRIO_PROCESS, 0)))"
+        graph = self.write_graph("""\
+            processes:
+              - name: low
+                nice: 7
+                command: ["%s", "-c", "%s", "%s"]
+              - name: normal
+                command: ["%s", "-c", "%s", "%s"]
+            """ % (PYTHON, dump, self.path("low.txt"), PYTHON, dump, self.path("normal.txt")))
+        r = self.launch(graph)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        base = os.getpriority(os.PRIO_PROCESS, 0)
+        self.assertEqual(int(read(self.path("low.txt"))), min(19, base + 7))
+        self.assertEqual(int(read(self.path("normal.txt"))), base)
 
     def test_container_argv(self):
         out = self.path("container-argv.json")

@@ -196,9 +196,12 @@ await misbehave({ url, port, check, waitFor, sleep, stats, rssKb, main, cdr, bul
   check(fresh.channels.size === 3, 'a fresh client gets serverInfo and the 3 channels');
   s = await stats();
   const p = s.publish;
-  console.log(`figures: publish() mean ${p.mean_ns} ns, max ${p.max_ns} ns over ${p.calls} calls; ` +
-              `fixture RSS ${rssKb()} kB; clients now ${s.clients.length}`);
-  check(p.max_ns < 20e6, `publish() never blocked on a client: max ${p.max_ns} ns`);
+  console.log(`figures: publish() mean ${p.mean_ns} ns, max ${p.max_ns} ns (wall, preemption included) over ` +
+              `${p.calls} calls; fixture RSS ${rssKb()} kB; clients now ${s.clients.length}`);
+  // Sleeping inside publish() is only allowed behind the owner's own add/remove_channel (2
+  // of each here: they take the channel map's lock for writing).
+  check(p.slept <= 2, `publish() never slept on a client: ${p.slept} of ${p.calls} calls slept`);
+  check(p.max_ns < 1e9, `no publish() took a second (a stalled client would stall it for good): max ${p.max_ns} ns`);
   const t1 = Date.now();
   fixture.stdin.write('quit\n');
   await waitFor(() => exitCode !== null && main.closed && fresh.closed, 4000, 'fixture exit');

@@ -18,7 +18,7 @@ export async function misbehave(t) {
       if (message.op === 'status') st.statuses.push(message);
     });
     ws.on('close', (code, reason) => { st.closed = { code, reason: reason.toString() }; });
-    ws.on('error', () => {});
+    ws.on('error', (error) => { st.error = error.message; });
     return st;
   };
   const clientCount = async () => (await stats()).clients.length;
@@ -49,7 +49,8 @@ export async function misbehave(t) {
     check(bad.closed === null, 'the connection stays up after 7 errors');
     for (let i = 0; i < 20; ++i) bad.ws.send('garbage ' + i);
     await waitFor(() => bad.closed !== null, 3000, 'close after an error flood');
-    check(bad.closed?.code === 1008, `a flood of errors closes the connection with 1008 (${JSON.stringify(bad.closed)})`);
+    check(bad.closed?.code === 4001 && bad.statuses.length === 16,
+      `a flood of errors closes the connection with 4001 after 16 status errors (${bad.statuses.length}, ${JSON.stringify(bad.closed)} ${bad.error ?? ''})`);
   }
 
   // --- frame-level garbage: the server drops the connection --------------------------------

@@ -1,13 +1,33 @@
 #include "fanout.hpp"
 
-#include <algorithm>
-
 namespace palpate::view::detail {
+
+void Slot::write(uint64_t timestamp_ns, const uint8_t* data, size_t size) {
+  protocol::encode_message_data(subscription_id_, timestamp_ns, data, size, buffers_[back_]);
+  const int previous = middle_.exchange(back_ | kFresh);
+  if ((previous & kFresh) != 0) dropped.fetch_add(1, std::memory_order_relaxed);
+  back_ = previous & ~kFresh;
+}
+
+const std::vector<uint8_t>* Slot::take() {
+  if ((middle_.load() & kFresh) == 0) return nullptr;
+  // Only the writer sets kFresh, so the middle buffer is still fresh (or fresher) here.
+  front_ = middle_.exchange(front_) & ~kFresh;
+  return &buffers_[front_];
+}
+
+Channel::Channel(uint32_t channel_id, ChannelSpec channel_spec, size_t max_slot_count)
+    : id(channel_id),
+      spec(std::move(channel_spec)),
+      slots(new std::atomic<Slot*>[max_slot_count]),
+      max_slots(max_slot_count) {
+  for (size_t i = 0; i < max_slots; ++i) slots[i].store(nullptr, std::memory_order_relaxed);
+}
 
 std::shared_ptr<Channel> Fanout::add(const ChannelSpec& spec) {
   std::unique_lock lock(mutex_);
   const uint32_t id = next_id_++;
-  auto channel = std::make_shared<Channel>(id, spec);
+  auto channel = std::make_shared<Channel>(id, spec, max_slots_);
   channels_.emplace(id, channel);
   return channel;
 }
@@ -39,35 +59,47 @@ bool Fanout::publish(uint32_t channel_id, uint64_t timestamp_ns, const uint8_t* 
   auto it = channels_.find(channel_id);
   if (it == channels_.end()) return false;
   Channel& channel = *it->second;
-  // Checked without the lock: most channels have no subscriber most of the time.
+  // Most channels have no subscriber most of the time.
   if (channel.subscriber_count.load(std::memory_order_relaxed) == 0) return false;
-  std::lock_guard lock(channel.mutex);
-  for (const auto& slot : channel.slots) {
-    if (slot->has_pending) slot->dropped.fetch_add(1, std::memory_order_relaxed);
-    protocol::encode_message_data(slot->subscription_id, timestamp_ns, data, size, slot->frame);
-    slot->has_pending = true;
+  // Announced before any slot pointer is read, withdrawn after the last use (see quiescent).
+  channel.active_publishers.fetch_add(1, std::memory_order_seq_cst);
+  bool written = false;
+  {
+    std::lock_guard lock(channel.publish_mutex);
+    for (size_t i = 0; i < channel.max_slots; ++i) {
+      Slot* slot = channel.slots[i].load(std::memory_order_seq_cst);
+      if (slot == nullptr) continue;
+      slot->write(timestamp_ns, data, size);
+      written = true;
+    }
   }
-  return !channel.slots.empty();
+  channel.active_publishers.fetch_sub(1, std::memory_order_seq_cst);
+  return written;
 }
 
-void Fanout::attach(Channel& channel, const std::shared_ptr<Slot>& slot) {
-  std::lock_guard lock(channel.mutex);
-  channel.slots.push_back(slot);
-  channel.subscriber_count.store(channel.slots.size(), std::memory_order_relaxed);
+bool Fanout::attach(Channel& channel, Slot* slot) {
+  for (size_t i = 0; i < channel.max_slots; ++i) {
+    if (channel.slots[i].load(std::memory_order_relaxed) != nullptr) continue;
+    channel.slots[i].store(slot, std::memory_order_seq_cst);
+    channel.subscriber_count.fetch_add(1, std::memory_order_relaxed);
+    return true;
+  }
+  return false;
 }
 
-void Fanout::detach(Channel& channel, const std::shared_ptr<Slot>& slot) {
-  std::lock_guard lock(channel.mutex);
-  channel.slots.erase(std::remove(channel.slots.begin(), channel.slots.end(), slot), channel.slots.end());
-  channel.subscriber_count.store(channel.slots.size(), std::memory_order_relaxed);
+void Fanout::detach(Channel& channel, const Slot* slot) {
+  for (size_t i = 0; i < channel.max_slots; ++i) {
+    if (channel.slots[i].load(std::memory_order_relaxed) != slot) continue;
+    channel.slots[i].store(nullptr, std::memory_order_seq_cst);
+    channel.subscriber_count.fetch_sub(1, std::memory_order_relaxed);
+    return;
+  }
 }
 
-bool Fanout::take(Channel& channel, Slot& slot, std::vector<uint8_t>& out) {
-  std::lock_guard lock(channel.mutex);
-  if (!slot.has_pending) return false;
-  out.swap(slot.frame);
-  slot.has_pending = false;
-  return true;
+bool Fanout::quiescent(const Channel& channel) {
+  // A publisher that read the slot announced itself before (seq_cst) and withdraws after;
+  // one that announces later reads the null entry. So seeing zero once after detach is enough.
+  return channel.active_publishers.load(std::memory_order_seq_cst) == 0;
 }
 
 }  // namespace palpate::view::detail

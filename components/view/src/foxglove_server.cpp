@@ -8,6 +8,7 @@
 #include <sys/syscall.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <chrono>
@@ -38,6 +39,11 @@ constexpr std::chrono::milliseconds kSlowClientRetry{5};
 // the data limit the client is not reading at all and is closed.
 constexpr size_t kHardLimitFactor = 16;
 constexpr std::chrono::milliseconds kShutdownGrace{1000};
+// Close code for a client past max_client_errors, from the private-use range 4000-4999.
+// Not 1008 (policy violation): websocketpp treats 1008 as terminal and resets the TCP
+// connection right after the close frame, so a client that is still sending loses the
+// status messages and the close frame it had not yet read.
+constexpr close_code::value kCloseTooManyErrors = 4001;
 
 struct Subscription {
   std::shared_ptr<detail::Channel> channel;
@@ -49,6 +55,9 @@ struct Client {
   std::string remote;
   std::map<uint32_t, Subscription> subscriptions;  // by the client's subscription id
   uint64_t errors = 0;
+  // Counts of the subscriptions it has ended, so that its totals never go down.
+  uint64_t sent_before = 0;
+  uint64_t dropped_before = 0;
   bool closing = false;
 };
 
@@ -93,13 +102,14 @@ class FoxgloveServer::Impl {
   void close_client(Client& client, close_code::value code, const std::string& reason);
   void wait_for_wake();
   void flush();
+  void release_retired_slots();
   void begin_shutdown();
   void finish_shutdown_when_idle(std::chrono::steady_clock::time_point deadline);
 
   const ServerOptions options_;
   const Callbacks callbacks_;
   const std::string session_id_;
-  detail::Fanout fanout_;
+  detail::Fanout fanout_{options_.max_clients};
   // Declared before ws_ and clients_ so that it outlives the connections.
   asio::io_context io_;
   WsServer ws_;
@@ -119,7 +129,8 @@ class FoxgloveServer::Impl {
   mutable std::mutex clients_mutex_;
   std::map<Hdl, std::shared_ptr<Client>, std::owner_less<Hdl>> clients_;
   std::map<uint32_t, std::shared_ptr<detail::Channel>> advertised_;  // server thread only
-  std::vector<uint8_t> frame_;  // server thread: the frame being sent
+  // Detached slots a publisher may still be writing (server thread only; see Fanout::quiescent).
+  std::vector<Subscription> retired_;
   int port_ = 0;
   std::thread thread_;
 };
@@ -137,7 +148,7 @@ FoxgloveServer::Impl::Impl(ServerOptions options, Callbacks callbacks)
   ws_.set_max_message_size(options_.max_incoming_message_bytes);
   ws_.set_max_http_body_size(options_.max_incoming_message_bytes);
   ws_.set_open_handshake_timeout(5000);
-  ws_.set_close_handshake_timeout(500);
+  ws_.set_close_handshake_timeout(2000);
   // A live view wants each frame on the wire now, not coalesced by Nagle.
   ws_.set_socket_init_handler([](Hdl, asio::ip::tcp::socket& socket) {
     asio::error_code ignored;
@@ -221,13 +232,14 @@ void FoxgloveServer::Impl::remove_channel(uint32_t channel_id) {
       }
       send_text(*client, message);
     }
+    flush();
   });
 }
 
 void FoxgloveServer::Impl::publish(uint32_t channel_id, uint64_t timestamp_ns, const uint8_t* data, size_t size) {
   if (!fanout_.publish(channel_id, timestamp_ns, data, size)) return;
   // One wake-up per flush, however many samples arrive before it runs.
-  if (!wake_pending_.exchange(true, std::memory_order_acq_rel)) {
+  if (!wake_pending_.exchange(true)) {
     const uint64_t one = 1;
     // Cannot fail short of a closed descriptor: the eventfd counter saturates at 2^64 - 2.
     if (::write(wake_fd_, &one, sizeof one) < 0) wake_pending_.store(false);
@@ -252,6 +264,8 @@ ServerStats FoxgloveServer::Impl::stats() const {
     entry.remote = client->remote;
     entry.subscriptions = client->subscriptions.size();
     entry.errors = client->errors;
+    entry.sent_messages = client->sent_before;
+    entry.dropped_messages = client->dropped_before;
     for (const auto& [id, subscription] : client->subscriptions) {
       entry.sent_messages += subscription.slot->sent.load(std::memory_order_relaxed);
       entry.dropped_messages += subscription.slot->dropped.load(std::memory_order_relaxed);
@@ -344,6 +358,7 @@ void FoxgloveServer::Impl::on_gone(Hdl hdl) {
     clients_.erase(it);
   }
   log(LogLevel::info, "client " + client->remote + " disconnected");
+  flush();
   notify_idle(now_idle);
 }
 
@@ -384,7 +399,10 @@ void FoxgloveServer::Impl::subscribe(Client& client, const protocol::ClientReque
         errors += which + "channel " + std::to_string(channel_id) + " already subscribed by this client; ";
       } else {
         auto slot = std::make_shared<detail::Slot>(subscription_id);
-        detail::Fanout::attach(*channel->second, slot);
+        if (!detail::Fanout::attach(*channel->second, slot.get())) {
+          errors += which + "channel " + std::to_string(channel_id) + " has no free subscription slot; ";
+          continue;
+        }
         if (channel->second->subscriber_count.load() == 1) now_busy.push_back(channel_id);
         client.subscriptions.emplace(subscription_id, Subscription{channel->second, slot});
       }
@@ -411,15 +429,26 @@ void FoxgloveServer::Impl::unsubscribe(Client& client, const protocol::ClientReq
     }
   }
   if (!errors.empty()) report_error(client, "unsubscribe: unknown subscription id " + errors.substr(0, errors.size() - 2));
+  flush();
   notify_idle(now_idle);
 }
 
+// Called with clients_mutex_ held.
 void FoxgloveServer::Impl::drop_subscription(Client& client, std::map<uint32_t, Subscription>::iterator it,
                                              std::vector<uint32_t>& now_idle) {
   detail::Channel& channel = *it->second.channel;
-  detail::Fanout::detach(channel, it->second.slot);
+  detail::Fanout::detach(channel, it->second.slot.get());
   if (channel.subscriber_count.load() == 0 && advertised_.count(channel.id) != 0) now_idle.push_back(channel.id);
+  client.sent_before += it->second.slot->sent.load(std::memory_order_relaxed);
+  client.dropped_before += it->second.slot->dropped.load(std::memory_order_relaxed);
+  retired_.push_back(std::move(it->second));
   client.subscriptions.erase(it);
+}
+
+void FoxgloveServer::Impl::release_retired_slots() {
+  retired_.erase(std::remove_if(retired_.begin(), retired_.end(),
+                                [](const Subscription& s) { return detail::Fanout::quiescent(*s.channel); }),
+                 retired_.end());
 }
 
 void FoxgloveServer::Impl::notify_idle(const std::vector<uint32_t>& channel_ids) {
@@ -444,7 +473,7 @@ void FoxgloveServer::Impl::report_error(Client& client, const std::string& text)
   log(LogLevel::warning, "client " + client.remote + ": " + text);
   send_text(client, protocol::status_json(protocol::StatusLevel::error, text));
   if (client.errors >= options_.max_client_errors) {
-    close_client(client, close_code::policy_violation, "too many protocol errors");
+    close_client(client, kCloseTooManyErrors, "too many protocol errors");
   }
 }
 
@@ -457,8 +486,10 @@ void FoxgloveServer::Impl::close_client(Client& client, close_code::value code, 
 }
 
 void FoxgloveServer::Impl::flush() {
-  // Cleared before the scan: a sample published after this line posts another flush.
-  wake_pending_.store(false, std::memory_order_release);
+  // Cleared before the scan: a sample published after this line wakes another flush. The
+  // store and the publisher's exchange pair with the slots' seq_cst middle exchange / load
+  // (a store-then-load on each side, so nothing weaker than seq_cst would do).
+  wake_pending_.store(false);
   bool some_client_full = false;
   for (auto& [hdl, client] : clients_) {
     if (client->closing) continue;
@@ -468,13 +499,15 @@ void FoxgloveServer::Impl::flush() {
         some_client_full = true;
         break;
       }
-      if (!detail::Fanout::take(*subscription.channel, *subscription.slot, frame_)) continue;
-      if (!client->connection->send(frame_.data(), frame_.size(), websocketpp::frame::opcode::binary)) {
+      const std::vector<uint8_t>* frame = subscription.slot->take();
+      if (frame == nullptr) continue;
+      if (!client->connection->send(frame->data(), frame->size(), websocketpp::frame::opcode::binary)) {
         subscription.slot->sent.fetch_add(1, std::memory_order_relaxed);
       }
     }
   }
-  if (some_client_full && !retry_armed_ && !stopping_) {
+  release_retired_slots();
+  if ((some_client_full || !retired_.empty()) && !retry_armed_ && !stopping_) {
     retry_armed_ = true;
     retry_timer_.expires_after(kSlowClientRetry);
     retry_timer_.async_wait([this](const asio::error_code& ec) {

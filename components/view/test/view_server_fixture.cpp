@@ -13,6 +13,7 @@
 //   quit    → stops the publisher, destroys the server (closing its clients), exits 0
 // At the end of stdin it keeps serving until killed, so it also runs by hand.
 // HTTP mounts: "/" → --root, "/three" → /usr/share/javascript/three (Debian's libjs-three).
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -50,7 +51,16 @@ struct PublishCost {
   uint64_t calls = 0;
   uint64_t total_ns = 0;
   uint64_t max_ns = 0;
+  // Publish groups during which the thread slept (a voluntary context switch): a blocked
+  // publish(), as opposed to one merely preempted on a busy machine.
+  uint64_t slept = 0;
 };
+
+long voluntary_switches() {
+  rusage usage{};
+  ::getrusage(RUSAGE_THREAD, &usage);
+  return usage.ru_nvcsw;
+}
 
 }  // namespace
 
@@ -110,12 +120,15 @@ int main(int argc, char** argv) {
         bulk.append(kBulkBytes - bulk.size() - 2, 'x');
         bulk += "\"}";
       }
+      const long switches_before = voluntary_switches();
       const auto start = Clock::now();
       server.publish(cdr_id, stamp_ns, cdr.data(), cdr.size());
       server.publish(json_id, stamp_ns, reinterpret_cast<const uint8_t*>(json.data()), json.size());
       if (!bulk.empty()) server.publish(bulk_id, stamp_ns, reinterpret_cast<const uint8_t*>(bulk.data()), bulk.size());
       const auto spent_ns = static_cast<uint64_t>(std::chrono::nanoseconds(Clock::now() - start).count());
+      const bool slept = voluntary_switches() != switches_before;
       std::lock_guard lock(cost.mutex);
+      cost.slept += slept ? 1 : 0;
       cost.calls += bulk.empty() ? 2 : 3;
       cost.total_ns += spent_ns;
       cost.max_ns = std::max(cost.max_ns, spent_ns);
@@ -147,7 +160,7 @@ int main(int argc, char** argv) {
       for (const auto& [id, spec] : stats.channels) out["channels"].push_back({{"id", id}, {"topic", spec.topic}});
       {
         std::lock_guard lock(cost.mutex);
-        out["publish"] = {{"calls", cost.calls}, {"max_ns", cost.max_ns},
+        out["publish"] = {{"calls", cost.calls}, {"max_ns", cost.max_ns}, {"slept", cost.slept},
                           {"mean_ns", cost.calls ? cost.total_ns / cost.calls : 0}};
       }
       {

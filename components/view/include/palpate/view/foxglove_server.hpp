@@ -10,22 +10,27 @@
 // Threads: one server thread (asio + websocketpp), niced to options.thread_nice so the
 //          haptic loop elsewhere on the machine is never slowed by it.
 //
-// publish() never blocks on a client: it copies the sample into one slot per subscription
-// under a short per-channel lock and wakes the server thread. Each slot holds only the
-// newest unsent sample: a slow client sees the newest sample of each subscription (drop to
-// newest), and the overwritten ones are counted as dropped. The server hands a client new
-// data only while websocketpp holds less than options.client_send_buffer_bytes queued for
-// it, so memory per client is bounded. Once its slots are as large as the samples,
-// publish() does not allocate.
+// publish() never blocks on a client, nor on the server thread: it writes the sample into
+// one latest-value mailbox per subscription (a triple buffer; src/fanout.hpp) and wakes the
+// server thread with an eventfd write. The only locks it takes are shared with other
+// publishers of the same channel and with add_channel / remove_channel. Each mailbox holds
+// only the newest unsent sample: a slow client gets the newest sample of each subscription
+// (drop to newest) and the overwritten ones are counted as dropped. The server hands a
+// client new data only while websocketpp holds less than options.client_send_buffer_bytes
+// queued for it, so memory per client is bounded (three sample buffers per subscription
+// plus that queue). Once the buffers are as large as the samples, publish() does not
+// allocate. Cost: a few µs per call with a subscriber (the copy of the sample), less without.
 //
 // Misbehaving clients get a status message (level 2, error) naming what was wrong: bad
 // JSON, unknown or unsupported op, subscribe to an unknown channel, duplicate subscription
 // id, unsubscribe of an unknown subscription id, any client binary frame (no clientPublish
 // or services capability is offered). After options.max_client_errors such errors the
-// connection is closed (1008, policy violation); frame-level garbage makes websocketpp
-// close it at once. Connections beyond options.max_clients are closed (1013, try again
-// later) with a reason; WebSocket upgrades that do not offer "foxglove.websocket.v1" are
-// refused with HTTP 400.
+// connection is closed with code 4001 (private use: with 1008 websocketpp would reset the
+// connection before the client has read why). Frame-level garbage makes websocketpp close
+// it at once. A client whose queue passes 16 × client_send_buffer_bytes (it does not even
+// read control messages) is closed with 1008. Connections beyond options.max_clients are
+// closed (1013, try again later) with a reason; WebSocket upgrades that do not offer
+// "foxglove.websocket.v1" are refused with HTTP 400.
 #pragma once
 
 #include <cstddef>

@@ -63,7 +63,9 @@ BagCommand::BagCommand(CLI::App& app) {
   play_->add_flag("-l,--loop", loop_, "play again from the start until Ctrl-C");
   play_->add_option("--remap", remaps_, "topic remapping, /from:=/to (repeatable)");
   play_->add_option("--topics", topics_, "recorded topics to play (default: all)");
-  play_->add_option("--delay", delay_s_, "seconds between creating publishers and the first message (discovery)")
+  play_->add_option("--delay", delay_s_, "seconds before the first message (discovery), after --wait-for-subscribers")
+      ->check(CLI::NonNegativeNumber);
+  play_->add_option("--wait-for-subscribers", wait_s_, "first wait up to this long until every topic has a reader (0: don't)")
       ->check(CLI::NonNegativeNumber);
 
   info_ = bag_->add_subcommand("info", "files, duration, topics, types and counts of a recording");
@@ -115,6 +117,7 @@ int BagCommand::play(const std::string& backend, int domain_id) {
   o.loop = loop_;
   o.topics = topics_;
   o.delay_s = delay_s_;
+  o.wait_for_subscribers_s = wait_s_;
   for (const std::string& rule : remaps_) o.remap.insert(parse_remap(rule));
   auto participant = join(backend, domain_id, "palpate_bag_play");
   const PlayResult r = bag::play(*participant, o, g_stop);

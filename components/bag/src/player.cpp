@@ -78,7 +78,7 @@ PlayResult play(dds::Participant& participant, const PlayerOptions& options, con
   std::map<std::string, Output> outputs;  // by published topic; null publisher: skipped topic
   const double rate = options.rate > 0 ? options.rate : 1.0;
 
-  // Publishers for every topic before the first message, so discovery can run during the delay.
+  // Publishers for every topic before the first message, so discovery runs before it.
   std::vector<std::map<uint16_t, Output*>> routes(files.size());
   for (size_t k = 0; k < files.size(); ++k) {
     McapReader reader(files[k]);
@@ -104,6 +104,16 @@ PlayResult play(dds::Participant& participant, const PlayerOptions& options, con
       routes[k][id] = out.publisher ? &out : nullptr;
     }
   }
+  const auto wait_end = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                                std::chrono::duration<double>(options.wait_for_subscribers_s));
+  const auto all_matched = [&] {
+    for (const auto& [topic, out] : outputs)
+      if (out.publisher && out.publisher->matched() < 1) return false;
+    return !options.ready || options.ready();
+  };
+  while (!stop && std::chrono::steady_clock::now() < wait_end && !all_matched())
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  // The delay comes after matching: the reader side may still be matching the writer.
   sleep_until(std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                        std::chrono::duration<double>(options.delay_s)),
               stop);

@@ -161,7 +161,11 @@ struct Recorder::Impl {
         topics.push_back(std::move(t));
       }
       Topic& added = *topics.back();
-      added.reader = participant->create_reader(name, *entry->support, request_for(f.qos), &added);
+      auto reader = participant->create_reader(name, *entry->support, request_for(f.qos), &added);
+      {
+        std::lock_guard<std::mutex> lock(topics_mutex);  // topics() reads it
+        added.reader = std::move(reader);
+      }
       log->info("recording {} [{}] from {} writer(s)", name, added.ros_type, added.writers);
     }
   }
@@ -304,7 +308,9 @@ std::vector<RecordedTopic> Recorder::topics() const {
   std::vector<RecordedTopic> out;
   if (!impl_) return out;
   std::lock_guard<std::mutex> lock(impl_->topics_mutex);
-  for (const auto& t : impl_->topics) out.push_back({t->topic, t->ros_type, t->received.load(), t->written.load(), t->writers});
+  for (const auto& t : impl_->topics)
+    out.push_back({t->topic, t->ros_type, t->received.load(), t->written.load(), t->writers,
+                   t->reader ? t->reader->status().matched : 0});
   return out;
 }
 
@@ -315,7 +321,12 @@ RecorderReport Recorder::stop() {
   i.stopping = true;
   if (i.discovery_thread.joinable()) i.discovery_thread.join();
   // Readers first: once they are gone no callback can enqueue, so the drain below is complete.
-  for (auto& t : i.topics) t->reader.reset();
+  std::vector<std::unique_ptr<dds::detail::ReaderImpl>> readers;
+  {
+    std::lock_guard<std::mutex> lock(i.topics_mutex);
+    for (auto& t : i.topics) readers.push_back(std::move(t->reader));
+  }
+  readers.clear();  // outside the lock: deleting a reader waits for its running callback
   i.writer_done = true;
   i.queue_cv.notify_all();
   if (i.writer_thread.joinable()) i.writer_thread.join();

@@ -75,6 +75,9 @@ struct RecordCase {
   dds::Backend publisher, recorder;
   Compression compression;
   uint64_t max_file_size_bytes;
+  double max_file_duration_s;
+  /// Record every topic (no list), with the last writer created after the recorder started.
+  bool all_topics_late_writer;
   int domain;
 };
 
@@ -89,20 +92,26 @@ TEST_P(Record, EverySampleAt1kHzIsRecordedAndDecodesIndependently) {
   auto rec_side = participant(c.recorder, c.domain, "bag_test_rec");
   std::vector<std::unique_ptr<dds::Publisher<JointState>>> pubs;
   std::vector<std::string> names;
-  for (int k = 0; k < kTopics; ++k) {
-    names.push_back("/bag_test/MTM" + std::to_string(k) + "/measured_js");
-    pubs.push_back(std::make_unique<dds::Publisher<JointState>>(*pub_side, names.back(), loop_qos()));
-  }
+  for (int k = 0; k < kTopics; ++k) names.push_back("/bag_test/MTM" + std::to_string(k) + "/measured_js");
+  const int early = c.all_topics_late_writer ? kTopics - 1 : kTopics;
+  for (int k = 0; k < early; ++k)
+    pubs.push_back(std::make_unique<dds::Publisher<JointState>>(*pub_side, names[k], loop_qos()));
   RecorderOptions o;
   o.output_dir = fresh_dir("record_" + std::to_string(c.domain));
-  o.topics = names;
+  if (!c.all_topics_late_writer) o.topics = names;
   o.mcap.compression = c.compression;
   o.mcap.chunk_size_bytes = c.max_file_size_bytes ? 16 * 1024 : 256 * 1024;
   o.max_file_size_bytes = c.max_file_size_bytes;
+  o.max_file_duration_s = c.max_file_duration_s;
   Recorder recorder(rec_side, o);
+  if (c.all_topics_late_writer) {
+    ASSERT_TRUE(wait_until([&] { return recorder.topics().size() == size_t(early); }, 10.0));
+    pubs.push_back(std::make_unique<dds::Publisher<JointState>>(*pub_side, names.back(), loop_qos()));
+  }
   ASSERT_TRUE(wait_until([&] { return recorder.topics().size() == size_t(kTopics); }, 10.0));
   ASSERT_TRUE(wait_until([&] {
     for (auto& p : pubs) if (p->matched() < 1) return false;
+    for (const auto& t : recorder.topics()) if (t.matched < 1) return false;  // both directions
     return true;
   }, 10.0));
 
@@ -138,6 +147,10 @@ TEST_P(Record, EverySampleAt1kHzIsRecordedAndDecodesIndependently) {
   for (size_t f = 0; f < m.files.size(); ++f) EXPECT_EQ(m.files[f].path, base + "_" + std::to_string(f) + ".mcap");
   if (c.max_file_size_bytes) {
     EXPECT_GE(m.files.size(), 3u) << "split by size did not split";
+  }
+  if (c.max_file_duration_s > 0) {
+    EXPECT_GE(m.files.size(), 3u) << "split by duration did not split";
+    for (const BagFile& f : m.files) EXPECT_LT(f.duration_ns, uint64_t(c.max_file_duration_s * 1e9)) << f.path;
   }
   for (const BagTopic& t : m.topics) {
     EXPECT_EQ(t.message_count, uint64_t(kSamples));
@@ -181,8 +194,8 @@ TEST_P(Record, EverySampleAt1kHzIsRecordedAndDecodesIndependently) {
 
 INSTANTIATE_TEST_SUITE_P(
     Vendors, Record,
-    ::testing::Values(RecordCase{dds::Backend::fast_dds, dds::Backend::cyclone_dds, Compression::zstd, 0, 150},
-                      RecordCase{dds::Backend::cyclone_dds, dds::Backend::fast_dds, Compression::lz4, 96 * 1024, 151}),
+    ::testing::Values(RecordCase{dds::Backend::fast_dds, dds::Backend::cyclone_dds, Compression::zstd, 0, 0.6, true, 150},
+                      RecordCase{dds::Backend::cyclone_dds, dds::Backend::fast_dds, Compression::lz4, 96 * 1024, 0, false, 151}),
     [](const auto& info) { return std::string(info.param.publisher == dds::Backend::fast_dds ? "FastToCyclone" : "CycloneToFast"); });
 
 namespace {
@@ -235,13 +248,16 @@ TEST(Play, PublishesAtTheRecordedRateTimesRateOnTheRemappedTopic) {
   o.path = fs::path(file).parent_path().string();  // the directory, without metadata.yaml
   o.rate = 2.0;
   o.remap["/bag_play/measured_js"] = "/bag_play/remapped";
-  o.delay_s = 1.5;
+  o.delay_s = 0.2;
+  o.wait_for_subscribers_s = 10;
+  o.ready = [&] { return sub.matched() >= 1; };
   std::atomic<bool> stop{false};
   const PlayResult r = play(*play_side, o, stop);
   EXPECT_EQ(r.published, uint64_t(kSamples));
   EXPECT_TRUE(r.errors.empty());
   EXPECT_EQ(r.passes, 1);
-  ASSERT_TRUE(wait_until([&] { std::lock_guard<std::mutex> l(got.mutex); return got.stamps.size() >= size_t(kSamples); }, 5.0));
+  ASSERT_TRUE(wait_until([&] { std::lock_guard<std::mutex> l(got.mutex); return got.stamps.size() >= size_t(kSamples); }, 5.0))
+      << got.stamps.size() << " received";
   std::lock_guard<std::mutex> lock(got.mutex);
   ASSERT_EQ(got.stamps.size(), size_t(kSamples));
   for (int i = 0; i < kSamples; ++i) ASSERT_EQ(got.stamps[i], i) << "order or content";
@@ -265,7 +281,9 @@ TEST(Play, TruncatedRecordingPlaysWhatIsIntactAndSaysWhereItStopped) {
   PlayerOptions o;
   o.path = file;
   o.rate = 4.0;
-  o.delay_s = 1.5;
+  o.delay_s = 0.2;
+  o.wait_for_subscribers_s = 10;
+  o.ready = [&] { return sub.matched() >= 1; };
   std::atomic<bool> stop{false};
   const PlayResult r = play(*play_side, o, stop);
   EXPECT_EQ(r.published, intact.messages);
@@ -315,6 +333,7 @@ TEST(Record, LoopRateTenTopicsAt1kHzAndPointCloudsAt30HzLosesNothing) {
   ASSERT_TRUE(wait_until([&] { return recorder.topics().size() == names.size(); }, 10.0));
   ASSERT_TRUE(wait_until([&] {
     for (auto& p : pubs) if (p->matched() < 1) return false;
+    for (const auto& t : recorder.topics()) if (t.matched < 1) return false;
     return clouds.matched() >= 1;
   }, 10.0));
 

@@ -3,6 +3,7 @@
 //   palpate bag record [TOPIC...] [-o DIR] [--compression zstd|lz4|none] [--chunk-size B]
 //                      [--max-bag-size B] [--max-bag-duration S] [--duration S]
 //   palpate bag play BAG [-r RATE] [-l] [--remap /a:=/b ...] [--topics T...] [--delay S]
+//                        [--wait-for-subscribers S]
 //   palpate bag info BAG
 // `--backend` and `--domain` are the program's global options.
 #pragma once
@@ -34,7 +35,7 @@ class BagCommand {
   std::vector<std::string> topics_, remaps_;
   std::string output_, compression_ = "zstd", path_;
   uint64_t chunk_size_ = 1 << 20, max_size_ = 0;
-  double max_duration_s_ = 0, duration_s_ = 0, rate_ = 1.0, delay_s_ = 1.0;
+  double max_duration_s_ = 0, duration_s_ = 0, rate_ = 1.0, delay_s_ = 1.0, wait_s_ = 0;
   bool loop_ = false;
 };
 

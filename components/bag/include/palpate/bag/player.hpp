@@ -17,6 +17,7 @@
 #include <palpate/dds/participant.hpp>
 
 #include <atomic>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -29,7 +30,15 @@ struct PlayerOptions {
   bool loop = false;                           ///< start over at the end, until stopped
   std::map<std::string, std::string> remap;    ///< recorded topic -> published topic
   std::vector<std::string> topics;             ///< recorded topics to play; empty: all
-  double delay_s = 0;                          ///< wait after creating publishers (discovery)
+  double delay_s = 0;                          ///< wait before the first message (discovery)
+  /// Before the delay, wait up to this long until every publisher matches a reader (0: don't):
+  /// reliable volatile samples sent before matching are lost, so tests and pipelines that
+  /// must see the first message wait here.
+  double wait_for_subscribers_s = 0;
+  /// With wait_for_subscribers_s: also wait until this returns true. For programs that know
+  /// their readers (a reader matches a writer a little after the writer matches it, and a
+  /// volatile reader drops what came before).
+  std::function<bool()> ready;
 };
 
 struct PlayResult {

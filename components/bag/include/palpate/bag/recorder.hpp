@@ -42,6 +42,7 @@ struct RecordedTopic {
   uint64_t received = 0;       ///< samples the DDS callback queued
   uint64_t written = 0;        ///< messages in the files
   int writers = 0;             ///< writers whose QoS is in offered_qos_profiles
+  int matched = 0;             ///< writers the recorder's reader is matched with now
 };
 
 struct RecorderReport {

@@ -103,6 +103,11 @@ TEST_P(Record, EverySampleAt1kHzIsRecordedAndDecodesIndependently) {
   o.mcap.chunk_size_bytes = c.max_file_size_bytes ? 16 * 1024 : 256 * 1024;
   o.max_file_size_bytes = c.max_file_size_bytes;
   o.max_file_duration_s = c.max_file_duration_s;
+  // A writer of a type palpate does not know: recording every topic must skip it.
+  dds::TypeSupport unknown = dds::type_support<std_msgs::msg::dds_::Float64_>();
+  unknown.dds_name = "bag_test_msgs::msg::dds_::Unknown_";
+  unknown.ros_name = "bag_test_msgs/msg/Unknown";
+  dds::GenericPublisher unknown_writer(*pub_side, "/bag_test/unknown_type", unknown, loop_qos());
   Recorder recorder(rec_side, o);
   if (c.all_topics_late_writer) {
     ASSERT_TRUE(wait_until([&] { return recorder.topics().size() == size_t(early); }, 10.0));
@@ -376,4 +381,23 @@ TEST(Record, LoopRateTenTopicsAt1kHzAndPointCloudsAt30HzLosesNothing) {
   EXPECT_EQ(check.summary["topics"][names.back()]["last"]["data"]["length"], 16 * kPoints);
   EXPECT_EQ(check.summary["topics"][names[9]]["count"], kSamples);
   EXPECT_DOUBLE_EQ(check.summary["topics"][names[9]]["last"]["position"][0].get<double>(), position(9, kSamples - 1, 0));
+}
+
+TEST(Play, LoopsUntilStopped) {
+  const std::string file = write_recording("loop", "/bag_loop/measured_js", 50);  // 49 ms long
+  auto play_side = participant(dds::Backend::fast_dds, 155, "bag_loop_pub");
+  PlayerOptions o;
+  o.path = file;
+  o.loop = true;
+  std::atomic<bool> stop{false};
+  std::thread stopper([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(400));
+    stop = true;
+  });
+  const PlayResult r = play(*play_side, o, stop);
+  stopper.join();
+  EXPECT_GE(r.passes, 4);  // ~8 passes of 49 ms fit in 400 ms
+  EXPECT_LE(r.passes, 9);
+  EXPECT_GE(r.published, uint64_t(r.passes) * 50);
+  EXPECT_LT(r.published, uint64_t(r.passes + 1) * 50);
 }

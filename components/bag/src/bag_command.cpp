@@ -61,8 +61,9 @@ BagCommand::BagCommand(CLI::App& app) {
   play_->add_option("BAG", path_, "bag directory or .mcap file")->required();
   play_->add_option("-r,--rate", rate_, "speed factor")->check(CLI::PositiveNumber);
   play_->add_flag("-l,--loop", loop_, "play again from the start until Ctrl-C");
-  play_->add_option("--remap", remaps_, "topic remapping, /from:=/to (repeatable)");
-  play_->add_option("--topics", topics_, "recorded topics to play (default: all)");
+  // One value per flag, so a following BAG is not taken for another rule.
+  play_->add_option("--remap", remaps_, "topic remapping, /from:=/to (repeat the flag)")->allow_extra_args(false);
+  play_->add_option("--topics", topics_, "a recorded topic to play (repeat the flag; default: all)")->allow_extra_args(false);
   play_->add_option("--delay", delay_s_, "seconds before the first message (discovery), after --wait-for-subscribers")
       ->check(CLI::NonNegativeNumber);
   play_->add_option("--wait-for-subscribers", wait_s_, "first wait up to this long until every topic has a reader (0: don't)")

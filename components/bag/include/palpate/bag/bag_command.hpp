@@ -2,7 +2,7 @@
 //
 //   palpate bag record [TOPIC...] [-o DIR] [--compression zstd|lz4|none] [--chunk-size B]
 //                      [--max-bag-size B] [--max-bag-duration S] [--duration S]
-//   palpate bag play BAG [-r RATE] [-l] [--remap /a:=/b ...] [--topics T...] [--delay S]
+//   palpate bag play BAG [-r RATE] [-l] [--remap /a:=/b]... [--topics T]... [--delay S]
 //                        [--wait-for-subscribers S]
 //   palpate bag info BAG
 // `--backend` and `--domain` are the program's global options.

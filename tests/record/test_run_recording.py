@@ -46,7 +46,9 @@ class RunRecording(unittest.TestCase):
             launcher = subprocess.Popen([os.path.join(ROOT, "bringup", "launch"), graph, "--container", CONTAINER],
                                         stdout=log, stderr=subprocess.STDOUT, env=env)
             try:
-                recorder = subprocess.Popen([PALPATE, "bag", "record", "-o", os.path.join(tmp, "bag")], env=env,
+                # Into the run folder, as the demo does: run.mcap and metadata.yaml beside the rest.
+                os.makedirs(os.path.join(tmp, "bag"))
+                recorder = subprocess.Popen([PALPATE, "bag", "record", "-o", os.path.join(tmp, "bag", "run.mcap")], env=env,
                                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
                 live = subprocess.run([MONITOR, "--out", os.path.join(tmp, "live"), "--duration", str(DURATION),
                                        "--from-first", "--quiet"], env=env, capture_output=True, text=True,
@@ -61,7 +63,11 @@ class RunRecording(unittest.TestCase):
                 launcher.wait(timeout=30)
                 log.close()
             files = glob.glob(os.path.join(tmp, "bag", "*.mcap"))
-            self.assertEqual(len(files), 1, os.listdir(os.path.join(tmp, "bag")))
+            self.assertEqual(sorted(os.listdir(os.path.join(tmp, "bag"))), ["metadata.yaml", "run.mcap"])
+            info = subprocess.run([PALPATE, "bag", "info", os.path.join(tmp, "bag")], capture_output=True, text=True,
+                                  timeout=60)
+            self.assertEqual(info.returncode, 0, info.stdout + info.stderr)
+            self.assertRegex(info.stdout, r"/palpate/contact.*palpate_msgs/msg/ContactState")
             replay = subprocess.run([MONITOR, "--from", files[0], "--out", os.path.join(tmp, "replayed"), "--duration",
                                      str(DURATION), "--from-first"], capture_output=True, text=True, timeout=120)
             self.assertEqual(replay.returncode, 0, replay.stdout + replay.stderr)

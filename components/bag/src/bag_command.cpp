@@ -5,6 +5,7 @@
 #include <palpate/bag/recorder.hpp>
 
 #include <chrono>
+#include <filesystem>
 #include <csignal>
 #include <ctime>
 #include <iomanip>
@@ -46,7 +47,7 @@ BagCommand::BagCommand(CLI::App& app) {
   record_ = bag_->add_subcommand("record", "record topics into a bag directory of MCAP files");
   record_->fallthrough();
   record_->add_option("TOPICS", topics_, "ROS topics to record (default: every topic with a writer)");
-  record_->add_option("-o,--output", output_, "bag directory to create (default: rosbag2_YYYY_MM_DD-HH_MM_SS)");
+  record_->add_option("-o,--output", output_, "bag directory to create (default: rosbag2_YYYY_MM_DD-HH_MM_SS); DIR/NAME.mcap: that file (then NAME_1.mcap, ... if split) and metadata.yaml in DIR, which may exist");
   record_->add_option("--compression", compression_, "chunk compression: zstd | lz4 | none")
       ->check(CLI::IsMember({"zstd", "lz4", "none"}));
   record_->add_option("--chunk-size", chunk_size_, "uncompressed bytes per chunk")->check(CLI::Range(1024, 1 << 30));
@@ -90,6 +91,10 @@ int BagCommand::run(const std::string& backend, int domain_id) {
 int BagCommand::record(const std::string& backend, int domain_id) {
   RecorderOptions o;
   o.output_dir = output_.empty() ? default_bag_name() : output_;
+  if (const std::filesystem::path out(o.output_dir); out.extension() == ".mcap") {
+    o.file_name = out.stem().string();
+    o.output_dir = out.has_parent_path() ? out.parent_path().string() : ".";
+  }
   o.topics = topics_;
   o.mcap.compression = parse_compression(compression_);
   o.mcap.chunk_size_bytes = chunk_size_;

@@ -184,6 +184,8 @@ struct Recorder::Impl {
   }
 
   std::string file_path(size_t k) const {
+    if (!options.file_name.empty())
+      return (fs::path(options.output_dir) / (base_name + (k ? "_" + std::to_string(k) : "") + ".mcap")).string();
     return (fs::path(options.output_dir) / (base_name + "_" + std::to_string(k) + ".mcap")).string();
   }
 
@@ -286,10 +288,17 @@ Recorder::Recorder(std::shared_ptr<dds::Participant> participant, RecorderOption
   i.participant = std::move(participant);
   i.options = std::move(options);
   const fs::path dir(i.options.output_dir);
-  if (fs::exists(dir)) throw std::runtime_error("output directory " + dir.string() + " already exists");
+  if (i.options.file_name.empty()) {
+    if (fs::exists(dir)) throw std::runtime_error("output directory " + dir.string() + " already exists");
+    i.base_name = fs::absolute(dir).lexically_normal().filename().string();
+    if (i.base_name.empty()) i.base_name = fs::absolute(dir).parent_path().filename().string();
+  } else {
+    // One named file in a folder that may exist (a run folder): never over an earlier bag.
+    for (const fs::path& taken : {dir / "metadata.yaml", dir / (i.options.file_name + ".mcap")})
+      if (fs::exists(taken)) throw std::runtime_error(taken.string() + " already exists");
+    i.base_name = i.options.file_name;
+  }
   fs::create_directories(dir);
-  i.base_name = fs::absolute(dir).lexically_normal().filename().string();
-  if (i.base_name.empty()) i.base_name = fs::absolute(dir).parent_path().filename().string();
   i.open_file();
   i.writer_thread = std::thread([&i] { i.writer_loop(); });
   i.discovery_thread = std::thread([&i] { i.discovery_loop(); });

@@ -30,6 +30,10 @@ namespace palpate::bag {
 
 struct RecorderOptions {
   std::string output_dir;
+  /// "": rosbag2's layout, a new directory holding <dir>_0.mcap, <dir>_1.mcap, ...
+  /// "NAME": NAME.mcap, NAME_1.mcap, ... and metadata.yaml in output_dir, which may exist
+  /// (a run folder) but must not hold a metadata.yaml or NAME.mcap yet.
+  std::string file_name;
   std::vector<std::string> topics;  ///< ROS names; empty: every topic
   McapWriterOptions mcap;
   uint64_t max_file_size_bytes = 0;  ///< 0: no split by size

@@ -110,3 +110,10 @@ add_test(NAME record.run_folder
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/record/test_run_recording.py
                  $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate> $<TARGET_FILE:palpate_monitor>)
 set_tests_properties(record.run_folder PROPERTIES TIMEOUT 240)
+
+# Remote monitoring: the loop on one network namespace, topic list / recorder / view on
+# another, over a veth pair with PALPATE_TRANSPORT=network (namespaces the test makes).
+add_test(NAME view.remote_monitoring
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/view/test_remote_monitoring.py
+                 $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate> ${PROJECT_SOURCE_DIR}/tests/checkers)
+set_tests_properties(view.remote_monitoring PROPERTIES TIMEOUT 240)

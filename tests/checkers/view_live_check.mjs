@@ -7,6 +7,9 @@
 //        node view_live_check.mjs ws://127.0.0.1:PORT --all --duration S
 //   --all --duration S: subscribe to every channel (as a Foxglove user opening every panel
 //   would), decode everything for S seconds, then print the counts (for the cost bench).
+//        node view_live_check.mjs ws://127.0.0.1:PORT --watch TOPIC [--timeout S]
+//   --watch: print "advertised TOPIC" when its channel appears and "unadvertised TOPIC" when
+//   it goes (writers coming and going), then the result line.
 import wsProtocol from '@foxglove/ws-protocol';
 import { parse } from '@foxglove/rosmsg';
 import { MessageReader } from '@foxglove/rosmsg2-serialization';
@@ -21,6 +24,8 @@ const wanted = Number(opt('messages', '20'));
 const timeoutS = Number(opt('timeout', '30'));
 const all = args.includes('--all');
 const durationS = Number(opt('duration', '0'));
+const watch = opt('watch', '');
+const watchedIds = new Set();
 const result = { server: null, channels: {}, topics: {}, statuses: [] };
 const done = (ok, why) => {
   console.log(JSON.stringify({ ok, why, ...result }, (k, v) => {
@@ -38,8 +43,18 @@ const readers = new Map();  // subscription id → {topic, decode}
 client.on('error', (e) => done(false, 'client error: ' + e.message));
 client.on('serverInfo', (info) => { result.server = info; });
 client.on('status', (s) => result.statuses.push(s));
+client.on('unadvertise', (ids) => {
+  if (watch && ids.some((id) => watchedIds.has(id))) {
+    console.log('unadvertised ' + watch);
+    done(true, '');
+  }
+});
 client.on('advertise', (channels) => {
   for (const ch of channels) {
+    if (watch && ch.topic === watch) {
+      watchedIds.add(ch.id);
+      console.log('advertised ' + watch);
+    }
     result.channels[ch.topic] = { id: ch.id, encoding: ch.encoding, schemaName: ch.schemaName, schemaEncoding: ch.schemaEncoding };
     if (!(all || topics.includes(ch.topic)) || [...readers.values()].some((r) => r.topic === ch.topic)) continue;
     let decode;

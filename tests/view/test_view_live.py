@@ -6,6 +6,7 @@ in its own process), checked by independent clients:
   channels for the loop's topics from both vendors' processes, with ros2msg schemas it parses
   itself; it decodes the CDR of /palpate/contact, /MTMR/measured_js, the view's markers and
   /tf, and the page's JSON state;
+- channels appear and go with their writers (another process on the other vendor);
 - headless Chromium (tests/checkers/view_page_check.mjs) loads the page: the canvas is not
   blank, it has the scene's meshes, and during a press two screenshots a second apart differ
   where the force arrow is.
@@ -118,6 +119,30 @@ class LiveView(unittest.TestCase):
         out = os.environ.get("PALPATE_VIEW_SCREENSHOT_DIR")
         if out:  # docs/ gets its screenshot from a run of this test
             shutil.copy(os.path.join(self.tmp, "view_a.png"), os.path.join(out, "view.png"))
+
+    def test_3_channels_come_and_go_with_their_writers(self):
+        client = subprocess.Popen(["node", os.path.join(CHECKERS, "view_live_check.mjs"), "ws://127.0.0.1:%d" % self.port,
+                                   "--watch", "/extra/joint_states", "--timeout", "60"], stdout=subprocess.PIPE, text=True)
+        graph = os.path.join(self.tmp, "extra.yaml")
+        with open(graph, "w") as f:  # a writer on the other vendor from the view's, in a process of its own
+            f.write("domain: %d\nprocesses:\n  - name: extra\n    backend: fastdds\n    components:\n"
+                    "      - type: palpate::JointStateSource\n        name: extra\n        parameters: {rate_hz: 100}\n"
+                    "        remap: {joint_states: /extra/joint_states}\n" % DOMAIN)
+        writer = subprocess.Popen([os.path.join(ROOT, "bringup", "launch"), graph, "--container", CONTAINER],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
+        try:
+            self.assertEqual(client.stdout.readline().strip(), "advertised /extra/joint_states")
+            t_stop = time.time()
+            writer.send_signal(2)
+            writer.wait(timeout=30)
+            self.assertEqual(client.stdout.readline().strip(), "unadvertised /extra/joint_states")
+            self.assertLess(time.time() - t_stop, 15)
+            self.assertEqual(client.wait(timeout=10), 0)
+        finally:
+            for p in (writer, client):
+                if p.poll() is None:
+                    p.kill()
+            client.stdout.close()
 
 
 if __name__ == "__main__":

@@ -1,11 +1,11 @@
 // A FoxgloveServer with test channels, for tests/checkers/foxglove_ws_check.mjs.
 //
-//   palpate_view_server_fixture [--port N] [--root DIR]
+//   palpate_view_server_fixture [--port N] [--root DIR] [--rate_hz R]
 //
-// Prints "port N" on stdout, then publishes at 1 kHz until "quit" or until it is killed:
+// Prints "port N" on stdout, then publishes at R (1000) Hz until "quit" or until killed:
 //   /counter/cdr   cdr, ros2msg "float64 x\nfloat64 y": x = n, y = n / 2 (hand-written CDR)
 //   /counter/json  json, jsonschema: {"n": n}
-//   /bulk          json, 16 KiB of '{"n":n,"pad":"xxx…"}' at 200 Hz: fills a stalled client
+//   /bulk          json, 16 KiB of '{"n":n,"pad":"xxx…"}' at R / 5: fills a stalled client
 // with timestamp_ns = kEpochNs + n · 1 ms for sample n (above 2^53: tests the full u64).
 // stdin commands, one a line, each answered by one stdout line:
 //   add     → "added ID"    adds /dynamic (json)       remove → "removed ID"
@@ -70,10 +70,12 @@ int main(int argc, char** argv) {
   options.name = "palpate-view-fixture";
   options.metadata = {{"fixture", "palpate_view_server_fixture"}};
   std::string root = ".";
+  double rate_hz = 1000;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--port") options.port = std::stoi(argv[i + 1]);
     else if (flag == "--root") root = argv[i + 1];
+    else if (flag == "--rate_hz") rate_hz = std::stod(argv[i + 1]);
     else {
       std::cerr << "unknown flag " << flag << "\n";
       return 2;
@@ -107,9 +109,10 @@ int main(int argc, char** argv) {
   PublishCost cost;
   std::atomic<bool> running{true};
   std::thread publisher([&] {
+    const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1 / rate_hz));
     auto next = Clock::now();
     for (uint64_t n = 0; running.load(); ++n) {
-      next += std::chrono::milliseconds(1);
+      next += period;
       std::this_thread::sleep_until(next);
       const uint64_t stamp_ns = kEpochNs + n * 1'000'000ull;
       const auto cdr = point_cdr(static_cast<double>(n), static_cast<double>(n) / 2);

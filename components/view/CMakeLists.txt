@@ -3,7 +3,7 @@
 # header-only from Debian). No DDS: palpate_view feeds it.
 find_package(nlohmann_json REQUIRED)
 palpate_add_core_library(palpate_view_server
-  SOURCES src/foxglove_server.cpp src/fanout.cpp src/foxglove_protocol.cpp src/http_files.cpp
+  SOURCES src/foxglove_server.cpp src/client_sessions.cpp src/fanout.cpp src/foxglove_protocol.cpp src/http_files.cpp
   PRIVATE_LIBS nlohmann_json::nlohmann_json Threads::Threads)
 
 palpate_add_unit_test(view.unit test_view_server

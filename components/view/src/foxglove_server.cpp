@@ -1,139 +1,21 @@
-// FoxgloveServer on websocketpp 0.8.2 over standalone asio. Everything that touches a
-// connection runs on the one server thread; other threads only reach Fanout (publish) or
-// post work to the server thread (add/remove channel, wake-ups, shutdown).
-#include "palpate/view/foxglove_server.hpp"
-
+// FoxgloveServer on websocketpp 0.8.2 over standalone asio: the server thread, channels,
+// publish() and the flush that hands each client its newest samples.
 #include <sys/eventfd.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cerrno>
-#include <chrono>
 #include <cstring>
-#include <fstream>
-#include <mutex>
-#include <sstream>
 #include <stdexcept>
-#include <thread>
 
-#define ASIO_STANDALONE
-#include <websocketpp/config/asio_no_tls.hpp>
-#include <websocketpp/server.hpp>
-
-#include "fanout.hpp"
+#include "server_impl.hpp"
 
 namespace palpate::view {
-namespace {
 
-using WsServer = websocketpp::server<websocketpp::config::asio>;
-using Hdl = websocketpp::connection_hdl;
-namespace close_code = websocketpp::close::status;
-namespace http_status = websocketpp::http::status_code;
-
-// How soon the server looks again at a client whose send queue was full.
-constexpr std::chrono::milliseconds kSlowClientRetry{5};
-// Control messages (advertise, status) are sent even to a full queue; past this many times
-// the data limit the client is not reading at all and is closed.
-constexpr size_t kHardLimitFactor = 16;
-constexpr std::chrono::milliseconds kShutdownGrace{1000};
-// Close code for a client past max_client_errors, from the private-use range 4000-4999.
-// Not 1008 (policy violation): websocketpp treats 1008 as terminal and resets the TCP
-// connection right after the close frame, so a client that is still sending loses the
-// status messages and the close frame it had not yet read.
-constexpr close_code::value kCloseTooManyErrors = 4001;
-
-struct Subscription {
-  std::shared_ptr<detail::Channel> channel;
-  std::shared_ptr<detail::Slot> slot;
-};
-
-struct Client {
-  WsServer::connection_ptr connection;
-  std::string remote;
-  std::map<uint32_t, Subscription> subscriptions;  // by the client's subscription id
-  uint64_t errors = 0;
-  // Counts of the subscriptions it has ended, so that its totals never go down.
-  uint64_t sent_before = 0;
-  uint64_t dropped_before = 0;
-  bool closing = false;
-};
-
-std::optional<std::string> read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  return bytes.str();
-}
-
-}  // namespace
-
-class FoxgloveServer::Impl {
- public:
-  Impl(ServerOptions options, Callbacks callbacks);
-  ~Impl();
-
-  int port() const { return port_; }
-  uint32_t add_channel(const ChannelSpec& spec);
-  void remove_channel(uint32_t channel_id);
-  void publish(uint32_t channel_id, uint64_t timestamp_ns, const uint8_t* data, size_t size);
-  bool has_subscribers(uint32_t channel_id) const { return fanout_.has_subscribers(channel_id); }
-  ServerStats stats() const;
-
- private:
-  void log(LogLevel level, const std::string& text) const {
-    if (callbacks_.on_log) callbacks_.on_log(level, text);
-  }
-  void run();
-  bool validate(Hdl hdl);
-  void serve_http(Hdl hdl);
-  void on_open(Hdl hdl);
-  void on_gone(Hdl hdl);
-  void on_message(Hdl hdl, WsServer::message_ptr message);
-  void subscribe(Client& client, const protocol::ClientRequest& request);
-  void unsubscribe(Client& client, const protocol::ClientRequest& request);
-  void drop_subscription(Client& client, std::map<uint32_t, Subscription>::iterator it, std::vector<uint32_t>& now_idle);
-  void notify_idle(const std::vector<uint32_t>& channel_ids);
-  void send_text(Client& client, const std::string& text);
-  void report_error(Client& client, const std::string& text);
-  void close_client(Client& client, close_code::value code, const std::string& reason);
-  void wait_for_wake();
-  void flush();
-  void release_retired_slots();
-  void begin_shutdown();
-  void finish_shutdown_when_idle(std::chrono::steady_clock::time_point deadline);
-
-  const ServerOptions options_;
-  const Callbacks callbacks_;
-  const std::string session_id_;
-  detail::Fanout fanout_{options_.max_clients};
-  // Declared before ws_ and clients_ so that it outlives the connections.
-  asio::io_context io_;
-  WsServer ws_;
-  asio::steady_timer retry_timer_{io_};
-  asio::steady_timer shutdown_timer_{io_};
-  // publish() wakes the server thread through an eventfd: a write(2) that neither blocks nor
-  // allocates, where asio::post from a foreign thread would allocate its handler.
-  asio::posix::stream_descriptor wake_{io_};
-  int wake_fd_ = -1;  // owned by wake_
-  uint64_t wake_count_ = 0;
-  bool retry_armed_ = false;
-  bool stopping_ = false;
-  std::atomic<bool> wake_pending_{false};
-  std::atomic<uint64_t> refused_clients_{0};
-  // Server thread only, except that stats() reads clients_ under clients_mutex_, which the
-  // server thread holds while it changes the map or a client's subscriptions.
-  mutable std::mutex clients_mutex_;
-  std::map<Hdl, std::shared_ptr<Client>, std::owner_less<Hdl>> clients_;
-  std::map<uint32_t, std::shared_ptr<detail::Channel>> advertised_;  // server thread only
-  // Detached slots a publisher may still be writing (server thread only; see Fanout::quiescent).
-  std::vector<Subscription> retired_;
-  int port_ = 0;
-  std::thread thread_;
-};
+using detail::kShutdownGrace;
+using detail::kSlowClientRetry;
 
 FoxgloveServer::Impl::Impl(ServerOptions options, Callbacks callbacks)
     : options_(std::move(options)),
@@ -275,215 +157,6 @@ ServerStats FoxgloveServer::Impl::stats() const {
   return stats;
 }
 
-bool FoxgloveServer::Impl::validate(Hdl hdl) {
-  auto connection = ws_.get_con_from_hdl(hdl);
-  for (const std::string& offered : connection->get_requested_subprotocols()) {
-    if (offered == kFoxgloveSubprotocol) {
-      connection->select_subprotocol(kFoxgloveSubprotocol);
-      return true;
-    }
-  }
-  connection->set_status(http_status::bad_request);
-  connection->set_body(std::string("this server speaks the WebSocket subprotocol ") + kFoxgloveSubprotocol + " only\n");
-  log(LogLevel::info, "refused a WebSocket upgrade without " + std::string(kFoxgloveSubprotocol) + " from " +
-                          connection->get_remote_endpoint());
-  return false;
-}
-
-void FoxgloveServer::Impl::serve_http(Hdl hdl) {
-  auto connection = ws_.get_con_from_hdl(hdl);
-  const std::string& method = connection->get_request().get_method();
-  if (method != "GET" && method != "HEAD") {
-    connection->set_status(http_status::method_not_allowed);
-    connection->append_header("Allow", "GET, HEAD");
-    return;
-  }
-  const auto file = resolve_http_file(options_.http_mounts, connection->get_resource());
-  const auto body = file ? read_file(*file) : std::nullopt;
-  if (!body) {
-    connection->set_status(http_status::not_found);
-    connection->append_header("Content-Type", "text/plain; charset=utf-8");
-    connection->set_body("not found\n");
-    return;
-  }
-  connection->set_status(http_status::ok);
-  connection->append_header("Content-Type", content_type_for(*file));
-  // The page and scripts change with the checkout; a stale cached copy would mislead.
-  connection->append_header("Cache-Control", "no-cache");
-  if (method == "GET") connection->set_body(*body);
-}
-
-void FoxgloveServer::Impl::on_open(Hdl hdl) {
-  auto connection = ws_.get_con_from_hdl(hdl);
-  asio::error_code ignored;
-  if (stopping_) {
-    connection->close(close_code::going_away, "server shutting down", ignored);
-    return;
-  }
-  if (clients_.size() >= options_.max_clients) {
-    refused_clients_.fetch_add(1);
-    connection->close(close_code::try_again_later,
-                      "too many clients (limit " + std::to_string(options_.max_clients) + ")", ignored);
-    log(LogLevel::warning, "refused client " + connection->get_remote_endpoint() + ": too many clients");
-    return;
-  }
-  auto client = std::make_shared<Client>();
-  client->connection = connection;
-  client->remote = connection->get_remote_endpoint();
-  {
-    std::lock_guard lock(clients_mutex_);
-    clients_.emplace(hdl, client);
-  }
-  log(LogLevel::info, "client " + client->remote + " connected");
-  send_text(*client, protocol::server_info_json(options_.name, session_id_, options_.metadata));
-  if (!advertised_.empty()) {
-    std::vector<std::pair<uint32_t, ChannelSpec>> channels;
-    for (const auto& [id, channel] : advertised_) channels.emplace_back(id, channel->spec);
-    send_text(*client, protocol::advertise_json(channels));
-  }
-}
-
-void FoxgloveServer::Impl::on_gone(Hdl hdl) {
-  auto it = clients_.find(hdl);
-  if (it == clients_.end()) return;  // refused, or never opened
-  std::shared_ptr<Client> client = it->second;
-  std::vector<uint32_t> now_idle;
-  {
-    std::lock_guard lock(clients_mutex_);
-    for (auto sub = client->subscriptions.begin(); sub != client->subscriptions.end();) {
-      auto next = std::next(sub);
-      drop_subscription(*client, sub, now_idle);
-      sub = next;
-    }
-    clients_.erase(it);
-  }
-  log(LogLevel::info, "client " + client->remote + " disconnected");
-  flush();
-  notify_idle(now_idle);
-}
-
-void FoxgloveServer::Impl::on_message(Hdl hdl, WsServer::message_ptr message) {
-  auto it = clients_.find(hdl);
-  if (it == clients_.end() || it->second->closing) return;
-  const std::shared_ptr<Client> held = it->second;  // alive even if a handler below erases it
-  Client& client = *held;
-  const std::string& payload = message->get_payload();
-  if (message->get_opcode() != websocketpp::frame::opcode::text) {
-    report_error(client, protocol::describe_refused_client_binary(reinterpret_cast<const uint8_t*>(payload.data()),
-                                                                   payload.size()));
-    return;
-  }
-  const protocol::ClientRequest request = protocol::parse_client_text(payload);
-  switch (request.kind) {
-    case protocol::ClientRequest::Kind::subscribe: subscribe(client, request); break;
-    case protocol::ClientRequest::Kind::unsubscribe: unsubscribe(client, request); break;
-    case protocol::ClientRequest::Kind::invalid: report_error(client, request.error); break;
-  }
-}
-
-void FoxgloveServer::Impl::subscribe(Client& client, const protocol::ClientRequest& request) {
-  std::string errors;
-  std::vector<uint32_t> now_busy;
-  {
-    std::lock_guard lock(clients_mutex_);
-    for (const auto& [subscription_id, channel_id] : request.subscriptions) {
-      const std::string which = "subscription " + std::to_string(subscription_id) + ": ";
-      auto channel = advertised_.find(channel_id);
-      bool channel_taken = false;
-      for (const auto& [id, existing] : client.subscriptions) channel_taken |= existing.channel->id == channel_id;
-      if (client.subscriptions.count(subscription_id) != 0) {
-        errors += which + "id already in use; ";
-      } else if (channel == advertised_.end()) {
-        errors += which + "unknown channel " + std::to_string(channel_id) + "; ";
-      } else if (channel_taken) {
-        errors += which + "channel " + std::to_string(channel_id) + " already subscribed by this client; ";
-      } else {
-        auto slot = std::make_shared<detail::Slot>(subscription_id);
-        if (!detail::Fanout::attach(*channel->second, slot.get())) {
-          errors += which + "channel " + std::to_string(channel_id) + " has no free subscription slot; ";
-          continue;
-        }
-        if (channel->second->subscriber_count.load() == 1) now_busy.push_back(channel_id);
-        client.subscriptions.emplace(subscription_id, Subscription{channel->second, slot});
-      }
-    }
-  }
-  if (!errors.empty()) report_error(client, "subscribe: " + errors.substr(0, errors.size() - 2));
-  if (callbacks_.on_first_subscriber) {
-    for (uint32_t channel_id : now_busy) callbacks_.on_first_subscriber(channel_id);
-  }
-}
-
-void FoxgloveServer::Impl::unsubscribe(Client& client, const protocol::ClientRequest& request) {
-  std::string errors;
-  std::vector<uint32_t> now_idle;
-  {
-    std::lock_guard lock(clients_mutex_);
-    for (uint32_t subscription_id : request.subscription_ids) {
-      auto it = client.subscriptions.find(subscription_id);
-      if (it == client.subscriptions.end()) {
-        errors += std::to_string(subscription_id) + ", ";
-      } else {
-        drop_subscription(client, it, now_idle);
-      }
-    }
-  }
-  if (!errors.empty()) report_error(client, "unsubscribe: unknown subscription id " + errors.substr(0, errors.size() - 2));
-  flush();
-  notify_idle(now_idle);
-}
-
-// Called with clients_mutex_ held.
-void FoxgloveServer::Impl::drop_subscription(Client& client, std::map<uint32_t, Subscription>::iterator it,
-                                             std::vector<uint32_t>& now_idle) {
-  detail::Channel& channel = *it->second.channel;
-  detail::Fanout::detach(channel, it->second.slot.get());
-  if (channel.subscriber_count.load() == 0 && advertised_.count(channel.id) != 0) now_idle.push_back(channel.id);
-  client.sent_before += it->second.slot->sent.load(std::memory_order_relaxed);
-  client.dropped_before += it->second.slot->dropped.load(std::memory_order_relaxed);
-  retired_.push_back(std::move(it->second));
-  client.subscriptions.erase(it);
-}
-
-void FoxgloveServer::Impl::release_retired_slots() {
-  retired_.erase(std::remove_if(retired_.begin(), retired_.end(),
-                                [](const Subscription& s) { return detail::Fanout::quiescent(*s.channel); }),
-                 retired_.end());
-}
-
-void FoxgloveServer::Impl::notify_idle(const std::vector<uint32_t>& channel_ids) {
-  if (!callbacks_.on_last_unsubscriber) return;
-  for (uint32_t channel_id : channel_ids) callbacks_.on_last_unsubscriber(channel_id);
-}
-
-void FoxgloveServer::Impl::send_text(Client& client, const std::string& text) {
-  if (client.closing) return;
-  if (client.connection->get_buffered_amount() > kHardLimitFactor * options_.client_send_buffer_bytes) {
-    close_client(client, close_code::policy_violation, "client does not read");
-    return;
-  }
-  client.connection->send(text, websocketpp::frame::opcode::text);
-}
-
-void FoxgloveServer::Impl::report_error(Client& client, const std::string& text) {
-  {
-    std::lock_guard lock(clients_mutex_);
-    ++client.errors;
-  }
-  log(LogLevel::warning, "client " + client.remote + ": " + text);
-  send_text(client, protocol::status_json(protocol::StatusLevel::error, text));
-  if (client.errors >= options_.max_client_errors) {
-    close_client(client, kCloseTooManyErrors, "too many protocol errors");
-  }
-}
-
-void FoxgloveServer::Impl::close_client(Client& client, close_code::value code, const std::string& reason) {
-  if (client.closing) return;
-  client.closing = true;
-  log(LogLevel::warning, "closing client " + client.remote + ": " + reason);
-  asio::error_code ignored;
-  client.connection->close(code, reason, ignored);
-}
 
 void FoxgloveServer::Impl::flush() {
   // Cleared before the scan: a sample published after this line wakes another flush. The
@@ -536,6 +209,7 @@ void FoxgloveServer::Impl::finish_shutdown_when_idle(std::chrono::steady_clock::
   shutdown_timer_.async_wait([this, deadline](const asio::error_code&) { finish_shutdown_when_idle(deadline); });
 }
 
+
 FoxgloveServer::FoxgloveServer(ServerOptions options, Callbacks callbacks)
     : impl_(std::make_unique<Impl>(std::move(options), std::move(callbacks))) {}
 FoxgloveServer::~FoxgloveServer() = default;
@@ -547,5 +221,6 @@ void FoxgloveServer::publish(uint32_t channel_id, uint64_t timestamp_ns, const u
 }
 bool FoxgloveServer::has_subscribers(uint32_t channel_id) const { return impl_->has_subscribers(channel_id); }
 ServerStats FoxgloveServer::stats() const { return impl_->stats(); }
+
 
 }  // namespace palpate::view

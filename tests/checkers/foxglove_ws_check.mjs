@@ -200,7 +200,7 @@ await misbehave({ url, port, check, waitFor, sleep, stats, rssKb, main, cdr, bul
               `${p.calls} calls; fixture RSS ${rssKb()} kB; clients now ${s.clients.length}`);
   // Sleeping inside publish() is only allowed behind the owner's own add/remove_channel (2
   // of each here: they take the channel map's lock for writing).
-  check(p.slept <= 2, `publish() never slept on a client: ${p.slept} of ${p.calls} calls slept`);
+  check(p.slept <= 2, `publish() never slept on a client: ${p.slept} of ${p.rounds} publish rounds slept`);
   check(p.max_ns < 1e9, `no publish() took a second (a stalled client would stall it for good): max ${p.max_ns} ns`);
   const t1 = Date.now();
   fixture.stdin.write('quit\n');

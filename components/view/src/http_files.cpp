@@ -50,7 +50,11 @@ bool segments_are_plain(const std::string& relative) {
 }
 
 // The part of `path` below `prefix`, without its leading '/', if the prefix matches whole segments.
-std::optional<std::string> below_prefix(const std::string& prefix, const std::string& path) {
+std::optional<std::string> below_prefix(std::string prefix, const std::string& path) {
+  // "/three/" means "/three": a trailing slash in the owner's configuration must not
+  // silently unmount the directory.
+  while (prefix.size() > 1 && prefix.back() == '/') prefix.pop_back();
+  if (prefix.empty() || prefix.front() != '/') return std::nullopt;
   if (prefix == "/") return path.substr(1);
   if (path.compare(0, prefix.size(), prefix) != 0) return std::nullopt;
   if (path.size() == prefix.size()) return std::string();

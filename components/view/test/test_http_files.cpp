@@ -69,6 +69,13 @@ TEST_F(HttpFiles, LongestPrefixWinsSegmentWise) {
   EXPECT_EQ(resolve_http_file(mounts_, "/three/"), std::nullopt);
 }
 
+TEST_F(HttpFiles, TrailingSlashInAPrefixIsIgnoredAndRelativePrefixesNeverMatch) {
+  const std::vector<HttpMount> slashed = {{"/js/", (root_ / "page" / "js").string()}};
+  EXPECT_EQ(resolve_http_file(slashed, "/js/app.js"), page("js/app.js"));
+  const std::vector<HttpMount> relative = {{"js", (root_ / "page" / "js").string()}};
+  EXPECT_EQ(resolve_http_file(relative, "/js/app.js"), std::nullopt);
+}
+
 TEST_F(HttpFiles, MissingMountDirectoryServesNothing) {
   const std::vector<HttpMount> mounts = {{"/", (root_ / "nowhere").string()}};
   EXPECT_EQ(resolve_http_file(mounts, "/"), std::nullopt);

@@ -49,6 +49,7 @@ std::vector<uint8_t> point_cdr(double x, double y) {
 struct PublishCost {
   std::mutex mutex;
   uint64_t calls = 0;
+  uint64_t rounds = 0;  // one per period: two or three publish() calls
   uint64_t total_ns = 0;
   uint64_t max_ns = 0;
   // Publish groups during which the thread slept (a voluntary context switch): a blocked
@@ -132,6 +133,7 @@ int main(int argc, char** argv) {
       const bool slept = voluntary_switches() != switches_before;
       std::lock_guard lock(cost.mutex);
       cost.slept += slept ? 1 : 0;
+      ++cost.rounds;
       cost.calls += bulk.empty() ? 2 : 3;
       cost.total_ns += spent_ns;
       cost.max_ns = std::max(cost.max_ns, spent_ns);
@@ -163,7 +165,7 @@ int main(int argc, char** argv) {
       for (const auto& [id, spec] : stats.channels) out["channels"].push_back({{"id", id}, {"topic", spec.topic}});
       {
         std::lock_guard lock(cost.mutex);
-        out["publish"] = {{"calls", cost.calls}, {"max_ns", cost.max_ns}, {"slept", cost.slept},
+        out["publish"] = {{"calls", cost.calls}, {"max_ns", cost.max_ns}, {"slept", cost.slept}, {"rounds", cost.rounds},
                           {"mean_ns", cost.calls ? cost.total_ns / cost.calls : 0}};
       }
       {

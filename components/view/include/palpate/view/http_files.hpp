@@ -21,7 +21,7 @@
 namespace palpate::view {
 
 struct HttpMount {
-  std::string url_prefix;  // "/" or "/three": starts with '/', no trailing '/' except "/" itself
+  std::string url_prefix;  // "/" or "/three" ("/three/" is read as "/three"); must start with '/'
   std::string directory;   // a directory on disk; need not exist (then nothing under it is found)
 };
 

@@ -102,7 +102,7 @@ function foxgloveClient() {
   return state;
 }
 const main = foxgloveClient();
-await waitFor(() => main.serverInfo && main.channels.size >= 3, 5000, 'serverInfo and advertise');
+await waitFor(() => main.serverInfo && main.channels.size >= 4, 5000, 'serverInfo and advertise');
 check(main.ws.protocol === PROTOCOL, `server selected ${PROTOCOL} (${main.ws.protocol})`);
 const info = main.serverInfo ?? {};
 check(info.name === 'palpate-view-fixture' && Array.isArray(info.capabilities) && typeof info.sessionId === 'string' &&
@@ -192,8 +192,16 @@ await misbehave({ url, port, check, waitFor, sleep, stats, rssKb, main, cdr, bul
   check(countSince(main, cdrSub, t0) > 100 && main.closed === null,
     `after all the misbehaviour the first client still gets data (${countSince(main, cdrSub, t0)} frames in 0.5 s)`);
   const fresh = foxgloveClient();
-  await waitFor(() => fresh.serverInfo && fresh.channels.size === 3, 3000, 'a fresh client');
-  check(fresh.channels.size === 3, 'a fresh client gets serverInfo and the 3 channels');
+  await waitFor(() => fresh.serverInfo && fresh.channels.size === 4, 3000, 'a fresh client');
+  check(fresh.channels.size === 4, 'a fresh client gets serverInfo and the 4 channels');
+  // A latched channel's one sample, published before either client existed, reaches each.
+  const latched = byTopic(fresh, '/latched');
+  const latchedSub = fresh.client.subscribe(latched.id);
+  await waitFor(() => fresh.messages.some((m) => m.subscriptionId === latchedSub), 3000, 'the latched sample');
+  await sleep(200);
+  const got = fresh.messages.filter((m) => m.subscriptionId === latchedSub);
+  check(got.length === 1 && new TextDecoder().decode(got[0].data) === '{"once":true}' && got[0].timestamp === EPOCH_NS,
+    `a late subscriber to a latched channel gets its one sample once (${got.length} frame(s))`);
   s = await stats();
   const p = s.publish;
   console.log(`figures: publish() mean ${p.mean_ns} ns, max ${p.max_ns} ns (wall, preemption included) over ` +

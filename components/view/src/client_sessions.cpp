@@ -133,6 +133,7 @@ void FoxgloveServer::Impl::on_message(Hdl hdl, WsServer::message_ptr message) {
 void FoxgloveServer::Impl::subscribe(Client& client, const protocol::ClientRequest& request) {
   std::string errors;
   std::vector<uint32_t> now_busy;
+  std::vector<Subscription*> latched;
   {
     std::lock_guard lock(clients_mutex_);
     for (const auto& [subscription_id, channel_id] : request.subscriptions) {
@@ -153,10 +154,12 @@ void FoxgloveServer::Impl::subscribe(Client& client, const protocol::ClientReque
           continue;
         }
         if (channel->second->subscriber_count.load() == 1) now_busy.push_back(channel_id);
-        client.subscriptions.emplace(subscription_id, Subscription{channel->second, slot});
+        auto added = client.subscriptions.emplace(subscription_id, Subscription{channel->second, slot}).first;
+        if (channel->second->latch) latched.push_back(&added->second);
       }
     }
   }
+  for (Subscription* subscription : latched) send_latched(client, *subscription);
   if (!errors.empty()) report_error(client, "subscribe: " + errors.substr(0, errors.size() - 2));
   if (callbacks_.on_first_subscriber) {
     for (uint32_t channel_id : now_busy) callbacks_.on_first_subscriber(channel_id);
@@ -180,6 +183,18 @@ void FoxgloveServer::Impl::unsubscribe(Client& client, const protocol::ClientReq
   if (!errors.empty()) report_error(client, "unsubscribe: unknown subscription id " + errors.substr(0, errors.size() - 2));
   flush();
   notify_idle(now_idle);
+}
+
+void FoxgloveServer::Impl::send_latched(Client& client, Subscription& subscription) {
+  const std::vector<uint8_t>* latest = subscription.channel->latch->latest();
+  if (latest == nullptr || client.closing) return;
+  // The latch's frame carries subscription id 0; this subscriber's id goes in bytes 1..4.
+  latch_frame_ = *latest;
+  const uint32_t id = subscription.slot->subscription_id();
+  for (int i = 0; i < 4; ++i) latch_frame_[1 + i] = static_cast<uint8_t>(id >> (8 * i));
+  if (!client.connection->send(latch_frame_.data(), latch_frame_.size(), websocketpp::frame::opcode::binary)) {
+    subscription.slot->sent.fetch_add(1, std::memory_order_relaxed);
+  }
 }
 
 // Called with clients_mutex_ held.

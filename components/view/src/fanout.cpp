@@ -16,12 +16,19 @@ const std::vector<uint8_t>* Slot::take() {
   return &buffers_[front_];
 }
 
+const std::vector<uint8_t>* Slot::latest() {
+  take();
+  // Frames are never empty (13 header bytes), so an empty front buffer means none yet.
+  return buffers_[front_].empty() ? nullptr : &buffers_[front_];
+}
+
 Channel::Channel(uint32_t channel_id, ChannelSpec channel_spec, size_t max_slot_count)
     : id(channel_id),
       spec(std::move(channel_spec)),
       slots(new std::atomic<Slot*>[max_slot_count]),
       max_slots(max_slot_count) {
   for (size_t i = 0; i < max_slots; ++i) slots[i].store(nullptr, std::memory_order_relaxed);
+  if (spec.latched) latch = std::make_unique<Slot>(0);
 }
 
 std::shared_ptr<Channel> Fanout::add(const ChannelSpec& spec) {
@@ -60,12 +67,13 @@ bool Fanout::publish(uint32_t channel_id, uint64_t timestamp_ns, const uint8_t* 
   if (it == channels_.end()) return false;
   Channel& channel = *it->second;
   // Most channels have no subscriber most of the time.
-  if (channel.subscriber_count.load(std::memory_order_relaxed) == 0) return false;
+  if (channel.subscriber_count.load(std::memory_order_relaxed) == 0 && !channel.latch) return false;
   // Announced before any slot pointer is read, withdrawn after the last use (see quiescent).
   channel.active_publishers.fetch_add(1, std::memory_order_seq_cst);
   bool written = false;
   {
     std::lock_guard lock(channel.publish_mutex);
+    if (channel.latch) channel.latch->write(timestamp_ns, data, size);
     for (size_t i = 0; i < channel.max_slots; ++i) {
       Slot* slot = channel.slots[i].load(std::memory_order_seq_cst);
       if (slot == nullptr) continue;

@@ -33,6 +33,8 @@ class Slot {
   void write(uint64_t timestamp_ns, const uint8_t* data, size_t size);
   // Server thread: the newest unread frame, or null. Valid until the next take().
   const std::vector<uint8_t>* take();
+  // Server thread: the newest frame ever written, read or not, or null. For latches.
+  const std::vector<uint8_t>* latest();
 
   std::atomic<uint64_t> dropped{0};
   std::atomic<uint64_t> sent{0};
@@ -56,6 +58,8 @@ struct Channel {
   const size_t max_slots;
   std::atomic<size_t> subscriber_count{0};
   std::atomic<int> active_publishers{0};  // publishers that may hold a slot pointer
+  // The newest sample of a latched channel (spec.latched), written under publish_mutex.
+  std::unique_ptr<Slot> latch;
 };
 
 class Fanout {

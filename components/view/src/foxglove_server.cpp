@@ -123,14 +123,18 @@ void FoxgloveServer::Impl::publish(uint32_t channel_id, uint64_t timestamp_ns, c
   // One wake-up per flush, however many samples arrive before it runs.
   if (!wake_pending_.exchange(true)) {
     const uint64_t one = 1;
-    // Cannot fail short of a closed descriptor: the eventfd counter saturates at 2^64 - 2.
+    // wake_pending_ leaves at most one write unread, so the counter stays far below the
+    // limit where a non-blocking write would fail with EAGAIN.
     if (::write(wake_fd_, &one, sizeof one) < 0) wake_pending_.store(false);
   }
 }
 
 void FoxgloveServer::Impl::wait_for_wake() {
   wake_.async_read_some(asio::buffer(&wake_count_, sizeof wake_count_), [this](const asio::error_code& ec, size_t) {
-    if (ec) return;  // cancelled: shutting down
+    if (ec) {
+      if (ec != asio::error::operation_aborted) log(LogLevel::error, "view server wake-up failed: " + ec.message());
+      return;  // operation_aborted: shutting down
+    }
     flush();
     wait_for_wake();
   });
@@ -166,18 +170,27 @@ void FoxgloveServer::Impl::flush() {
   bool some_client_full = false;
   for (auto& [hdl, client] : clients_) {
     if (client->closing) continue;
-    for (auto& [id, subscription] : client->subscriptions) {
+    auto& subscriptions = client->subscriptions;
+    // Sends one subscription's frame; false once the client's queue is full. The newest
+    // sample then waits in its slot and the next flush starts with it, so that one busy
+    // subscription cannot starve the ones after it.
+    auto serve = [&](uint32_t id, Subscription& subscription) {
       if (client->connection->get_buffered_amount() >= options_.client_send_buffer_bytes) {
-        // Left in its slot: a newer sample replaces it until the client catches up.
-        some_client_full = true;
-        break;
+        client->resume_from = id;
+        return false;
       }
       const std::vector<uint8_t>* frame = subscription.slot->take();
-      if (frame == nullptr) continue;
-      if (!client->connection->send(frame->data(), frame->size(), websocketpp::frame::opcode::binary)) {
+      if (frame != nullptr &&
+          !client->connection->send(frame->data(), frame->size(), websocketpp::frame::opcode::binary)) {
         subscription.slot->sent.fetch_add(1, std::memory_order_relaxed);
       }
-    }
+      return true;
+    };
+    const auto start = subscriptions.lower_bound(client->resume_from);
+    bool full = false;
+    for (auto it = start; it != subscriptions.end() && !full; ++it) full = !serve(it->first, it->second);
+    for (auto it = subscriptions.begin(); it != start && !full; ++it) full = !serve(it->first, it->second);
+    some_client_full |= full;
   }
   release_retired_slots();
   if ((some_client_full || !retired_.empty()) && !retry_armed_ && !stopping_) {

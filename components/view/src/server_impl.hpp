@@ -52,6 +52,7 @@ struct Client {
   // Counts of the subscriptions it has ended, so that its totals never go down.
   uint64_t sent_before = 0;
   uint64_t dropped_before = 0;
+  uint32_t resume_from = 0;  // the subscription id the next flush serves first
   bool closing = false;
 };
 
@@ -90,6 +91,7 @@ class FoxgloveServer::Impl {
   void unsubscribe(Client& client, const protocol::ClientRequest& request);
   void drop_subscription(Client& client, std::map<uint32_t, Subscription>::iterator it, std::vector<uint32_t>& now_idle);
   void notify_idle(const std::vector<uint32_t>& channel_ids);
+  void send_latched(Client& client, Subscription& subscription);
   void send_text(Client& client, const std::string& text);
   void report_error(Client& client, const std::string& text);
   void close_client(Client& client, close_code::value code, const std::string& reason);
@@ -124,6 +126,7 @@ class FoxgloveServer::Impl {
   std::map<uint32_t, std::shared_ptr<detail::Channel>> advertised_;  // server thread only
   // Detached slots a publisher may still be writing (server thread only; see Fanout::quiescent).
   std::vector<Subscription> retired_;
+  std::vector<uint8_t> latch_frame_;  // server thread: a latched frame being re-addressed
   int port_ = 0;
   std::thread thread_;
 };

@@ -106,6 +106,23 @@ TEST(Fanout, ConcurrentWriterAndReaderSeeIncreasingWholeFrames) {
   EXPECT_EQ(frames + slot.dropped.load(), kSamples);
 }
 
+TEST(Fanout, ALatchedChannelKeepsItsNewestSampleWithoutSubscribers) {
+  Fanout fanout(2);
+  ChannelSpec spec{"/scene", "json", "S", "{}", "jsonschema"};
+  spec.latched = true;
+  auto channel = fanout.add(spec);
+  ASSERT_NE(channel->latch, nullptr);
+  EXPECT_EQ(channel->latch->latest(), nullptr) << "nothing published yet";
+  EXPECT_FALSE(fanout.publish(channel->id, 10, kPayload, 2)) << "no subscriber to wake for";
+  fanout.publish(channel->id, 20, kPayload, 2);
+  for (int read = 0; read < 2; ++read) {  // reading does not consume it
+    const std::vector<uint8_t>* frame = channel->latch->latest();
+    ASSERT_NE(frame, nullptr);
+    EXPECT_EQ(frame_timestamp_ns(*frame), 20u);
+  }
+  EXPECT_EQ(fanout.add({"/plain", "json", "P", "{}", "jsonschema"})->latch, nullptr);
+}
+
 TEST(Fanout, PublishDoesNotAllocateOnceSlotsFitTheSample) {
   Fanout fanout(4);
   auto channel = fanout.add({"/a", "cdr", "A", "uint8[] data", "ros2msg"});

@@ -6,6 +6,7 @@
 //   /counter/cdr   cdr, ros2msg "float64 x\nfloat64 y": x = n, y = n / 2 (hand-written CDR)
 //   /counter/json  json, jsonschema: {"n": n}
 //   /bulk          json, 16 KiB of '{"n":n,"pad":"xxx…"}' at R / 5: fills a stalled client
+//   /latched       json, latched, published once at start: {"once":true} at kEpochNs
 // with timestamp_ns = kEpochNs + n · 1 ms for sample n (above 2^53: tests the full u64).
 // stdin commands, one a line, each answered by one stdout line:
 //   add     → "added ID"    adds /dynamic (json)       remove → "removed ID"
@@ -105,6 +106,11 @@ int main(int argc, char** argv) {
        R"({"type":"object","properties":{"n":{"type":"integer"}}})", "jsonschema"});
   const uint32_t bulk_id = server.add_channel(
       {"/bulk", "json", "palpate_test/Bulk", R"({"type":"object"})", "jsonschema"});
+  ChannelSpec latched{"/latched", "json", "palpate_test/Latched", R"({"type":"object"})", "jsonschema"};
+  latched.latched = true;
+  const uint32_t latched_id = server.add_channel(latched);
+  const std::string once = R"({"once":true})";
+  server.publish(latched_id, kEpochNs, reinterpret_cast<const uint8_t*>(once.data()), once.size());
   std::cout << "port " << server.port() << std::endl;
 
   PublishCost cost;

@@ -27,6 +27,10 @@ struct ChannelSpec {
   std::string schema_name;
   std::string schema;
   std::string schema_encoding;
+  // Latched: the server keeps the newest sample and sends it to each new subscription at
+  // once, as DDS transient-local durability would (for samples published rarely, like a
+  // scene). The new subscriber may get that sample twice if it is published meanwhile.
+  bool latched = false;
 };
 
 namespace protocol {

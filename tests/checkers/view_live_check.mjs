@@ -3,7 +3,8 @@
 // message with @foxglove/rosmsg2-serialization from the schema text the server advertised
 // (ros2msg) or as JSON, and prints one JSON line: per topic the channel, the message count
 // and the first and last decoded messages.
-// usage: node view_live_check.mjs ws://127.0.0.1:PORT --topics /a,/b [--messages N] [--timeout S]
+// usage: node view_live_check.mjs ws://127.0.0.1:PORT --topics /a,/b [--messages N] [--once /c,/d] [--timeout S]
+//   --once: topics published rarely (the scene): one message each is enough
 //        node view_live_check.mjs ws://127.0.0.1:PORT --all --duration S
 //   --all --duration S: subscribe to every channel (as a Foxglove user opening every panel
 //   would), decode everything for S seconds, then print the counts (for the cost bench).
@@ -19,7 +20,8 @@ const { FoxgloveClient } = wsProtocol;  // a CommonJS package
 
 const args = process.argv.slice(2);
 const opt = (name, def) => { const i = args.indexOf('--' + name); return i >= 0 ? args[i + 1] : def; };
-const topics = opt('topics', '').split(',').filter(Boolean);
+const once = opt('once', '').split(',').filter(Boolean);
+const topics = [...opt('topics', '').split(',').filter(Boolean), ...once];
 const wanted = Number(opt('messages', '20'));
 const timeoutS = Number(opt('timeout', '30'));
 const all = args.includes('--all');
@@ -27,13 +29,19 @@ const durationS = Number(opt('duration', '0'));
 const watch = opt('watch', '');
 const watchedIds = new Set();
 const result = { server: null, channels: {}, topics: {}, statuses: [] };
+let finished = false;
 const done = (ok, why) => {
-  console.log(JSON.stringify({ ok, why, ...result }, (k, v) => {
+  if (finished) return;
+  finished = true;
+  // Big arrays (mesh points) are cut to their first elements: the line stays small.
+  const text = JSON.stringify({ ok, why, ...result }, (k, v) => {
     if (typeof v === 'bigint') return Number(v);
     if (ArrayBuffer.isView(v)) return Array.from(v).slice(0, 64);
+    if (Array.isArray(v) && v.length > 256) return v.slice(0, 16);
     return v;
-  }));
-  process.exit(ok ? 0 : 1);
+  });
+  // Exit only once the line is written: a pipe is asynchronous in node.
+  process.stdout.write(text + '\n', () => process.exit(ok ? 0 : 1));
 };
 if (durationS > 0) setTimeout(() => done(true, ''), durationS * 1000).unref();
 else setTimeout(() => done(false, 'timed out after ' + timeoutS + ' s'), timeoutS * 1000).unref();
@@ -79,5 +87,6 @@ client.on('message', ({ subscriptionId, timestamp, data }) => {
   t.count++;
   t.last = msg;
   if (all) { delete t.first; delete t.last; }  // counts only: keep the output small
-  if (!all && topics.every((name) => (result.topics[name]?.count ?? 0) >= wanted)) done(true, '');
+  const enough = (name) => (result.topics[name]?.count ?? 0) >= (once.includes(name) ? 1 : wanted);
+  if (!all && topics.every(enough)) done(true, '');
 });

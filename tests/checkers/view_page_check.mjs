@@ -10,7 +10,51 @@ import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
+import zlib from 'node:zlib';
 import WebSocket from 'ws';
+
+/// Decodes the PNGs Chromium writes (8-bit RGB or RGBA, not interlaced) to {width, height,
+/// channels, pixels}: enough to compare two screenshots inside a box.
+function decodePng(buf) {
+  if (buf.readUInt32BE(0) !== 0x89504e47) throw new Error('not a PNG');
+  let pos = 8, width = 0, height = 0, channels = 0;
+  const idat = [];
+  while (pos < buf.length) {
+    const len = buf.readUInt32BE(pos), type = buf.toString('ascii', pos + 4, pos + 8), data = buf.subarray(pos + 8, pos + 8 + len);
+    if (type === 'IHDR') {
+      width = data.readUInt32BE(0); height = data.readUInt32BE(4);
+      const depth = data[8], color = data[9], interlace = data[12];
+      if (depth !== 8 || (color !== 2 && color !== 6) || interlace) throw new Error('unsupported PNG ' + depth + '/' + color + '/' + interlace);
+      channels = color === 6 ? 4 : 3;
+    } else if (type === 'IDAT') idat.push(data);
+    pos += 12 + len;
+  }
+  const raw = zlib.inflateSync(Buffer.concat(idat)), stride = width * channels;
+  const px = Buffer.alloc(height * stride);
+  for (let y = 0; y < height; ++y) {
+    const f = raw[y * (stride + 1)], row = raw.subarray(y * (stride + 1) + 1, (y + 1) * (stride + 1));
+    for (let x = 0; x < stride; ++x) {
+      const a = x >= channels ? px[y * stride + x - channels] : 0, b = y ? px[(y - 1) * stride + x] : 0;
+      const c = x >= channels && y ? px[(y - 1) * stride + x - channels] : 0;
+      let v = row[x];
+      if (f === 1) v += a; else if (f === 2) v += b; else if (f === 3) v += (a + b) >> 1;
+      else if (f === 4) { const p = a + b - c, pa = Math.abs(p - a), pb = Math.abs(p - b), pc = Math.abs(p - c); v += pa <= pb && pa <= pc ? a : pb <= pc ? b : c; }
+      px[y * stride + x] = v & 255;
+    }
+  }
+  return { width, height, channels, pixels: px };
+}
+
+/// Pixels inside `box` (CSS px = image px at device scale 1) that differ between two images.
+function differingPixels(a, b, box) {
+  let n = 0;
+  for (let y = Math.max(0, Math.floor(box.y)); y < Math.min(a.height, Math.ceil(box.y + box.height)); ++y)
+    for (let x = Math.max(0, Math.floor(box.x)); x < Math.min(a.width, Math.ceil(box.x + box.width)); ++x) {
+      const i = (y * a.width + x) * a.channels, j = (y * b.width + x) * b.channels;
+      if (Math.abs(a.pixels[i] - b.pixels[j]) + Math.abs(a.pixels[i + 1] - b.pixels[j + 1]) + Math.abs(a.pixels[i + 2] - b.pixels[j + 2]) > 30) n++;
+    }
+  return n;
+}
 
 const args = process.argv.slice(2);
 const url = args[0];
@@ -82,29 +126,27 @@ for (;;) {
 }
 const first = p;
 // The arrow's box now (a margin for its head), in CSS pixels = screenshot pixels at device
-// scale 1: the same box captured now and a second later must differ (the arrow moved, grew,
-// shrank or went).
+// scale 1: inside it, the screenshot now and the one a second later must differ (the arrow
+// moved, grew, shrank or went).
 const xs = first.arrow.map((q) => q[0]), ys = first.arrow.map((q) => q[1]);
 const box = { x: Math.max(0, Math.min(...xs) - 12), y: Math.max(0, Math.min(...ys) - 12) };
 box.width = Math.max(...xs) + 12 - box.x;
 box.height = Math.max(...ys) + 12 - box.y;
-const clip = { ...box, scale: 1 };
 const shotA = await call('Page.captureScreenshot', { format: 'png' });
-const clipA = await call('Page.captureScreenshot', { format: 'png', clip });
 await sleep(1000);
 const shotB = await call('Page.captureScreenshot', { format: 'png' });
-const clipB = await call('Page.captureScreenshot', { format: 'png', clip });
 const second = await probe();
 fs.writeFileSync(path.join(outDir, 'view_a.png'), Buffer.from(shotA.data, 'base64'));
 fs.writeFileSync(path.join(outDir, 'view_b.png'), Buffer.from(shotB.data, 'base64'));
-fs.writeFileSync(path.join(outDir, 'arrow_a.png'), Buffer.from(clipA.data, 'base64'));
-fs.writeFileSync(path.join(outDir, 'arrow_b.png'), Buffer.from(clipB.data, 'base64'));
+const imgA = decodePng(Buffer.from(shotA.data, 'base64')), imgB = decodePng(Buffer.from(shotB.data, 'base64'));
+const boxPixels = differingPixels(imgA, imgB, box);
 await sleep(300);
 const third = await probe();
-const findings = { first, second, third, arrow_box: box, full_shots_differ: shotA.data !== shotB.data, arrow_box_differs: clipA.data !== clipB.data };
+const findings = { first, second, third, arrow_box: box, full_shots_differ: shotA.data !== shotB.data,
+  arrow_box_differing_pixels: boxPixels, arrow_box_differs: boxPixels >= 20 };
 if (first.lit_fraction < 0.05) fail('the canvas is blank (' + (100 * first.lit_fraction).toFixed(1) + ' % lit)', findings);
 if (shotA.data === shotB.data) fail('two screenshots a second apart during a press are identical', findings);
-if (clipA.data === clipB.data) fail('the force arrow\'s box did not change in a second', findings);
+if (boxPixels < 20) fail('the force arrow\'s box did not change in a second (' + boxPixels + ' pixels differ)', findings);
 if (third.states <= first.states) fail('the page stopped receiving states', findings);
 console.log(JSON.stringify({ ok: true, ...findings }));
 cdp.close();

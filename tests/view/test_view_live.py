@@ -78,9 +78,23 @@ class LiveView(unittest.TestCase):
 
     def test_2_a_foxglove_client_sees_and_decodes_the_graph(self):
         topics = ["/palpate/contact", "/MTMR/measured_js", "/palpate/view/markers", "/tf", "/palpate/view/state"]
-        rc, r = node("view_live_check.mjs", "ws://127.0.0.1:%d" % self.port, "--topics", ",".join(topics),
-                     "--messages", "150", "--timeout", "40", timeout=60)
-        self.assertEqual(rc, 0, "%s\n%s" % (r.get("why"), self.launch_log()))
+        first = subprocess.Popen(["node", os.path.join(CHECKERS, "view_live_check.mjs"), "ws://127.0.0.1:%d" % self.port,
+                                  "--topics", ",".join(topics), "--messages", "150", "--once",
+                                  "/palpate/view/scene_markers", "--timeout", "40"], stdout=subprocess.PIPE, text=True)
+        # A second client, subscribing while the first holds the view's scene reader open
+        # (no new DDS reader, so no transient-local replay), still gets the scene markers at
+        # once: the channel is latched. And the full Scene, through a reader of its own.
+        time.sleep(3)
+        rc, r2 = node("view_live_check.mjs", "ws://127.0.0.1:%d" % self.port, "--once",
+                      "/palpate/view/scene_markers,/palpate/scene", "--timeout", "10", timeout=30)
+        self.assertEqual(rc, 0, r2.get("why"))
+        self.assertEqual(len(r2["topics"]["/palpate/scene"]["last"]["meshes"]), 2)
+        self.assertEqual(len(r2["topics"]["/palpate/view/scene_markers"]["last"]["markers"]), 3)
+        out, _ = first.communicate(timeout=60)
+        lines = [l for l in out.splitlines() if l.startswith("{")]
+        self.assertTrue(lines, out[-2000:])
+        r = json.loads(lines[-1])
+        self.assertEqual(first.returncode, 0, "%s\n%s" % (r.get("why"), self.launch_log()))
         self.assertIn("palpate", r["server"]["name"])
         ch = r["channels"]
         # Topics of processes on both vendors (mtm_sim: Fast DDS; mtm_control: Cyclone DDS).
@@ -106,6 +120,10 @@ class LiveView(unittest.TestCase):
         frames = {(t["header"]["frame_id"], t["child_frame_id"]) for t in r["topics"]["/tf"]["last"]["transforms"]}
         self.assertLessEqual({("world", "PSM1_base"), ("PSM1_base", "PSM1_tip"), ("world", "MTMR_base"),
                               ("MTMR_base", "MTMR_handle")}, frames)
+        scene = r["topics"]["/palpate/view/scene_markers"]["last"]["markers"]
+        self.assertEqual([m["type"] for m in scene], [11, 11, 11])  # DELETEALL entry + two TRIANGLE_LISTs
+        self.assertEqual(scene[0]["action"], 3)
+        self.assertEqual(sorted(m["text"] for m in scene[1:]), ["organ", "rib"])
         state = r["topics"]["/palpate/view/state"]["last"]
         names = {s["name"] for s in state["statuses"]}
         self.assertLessEqual({"mtm_sim", "mtm_control", "teleop", "psm_sim", "collision", "view"}, names)

@@ -96,7 +96,10 @@ void TopicBridge::discover_channels() {
     c.topic = topic;
     c.dds_type = dds_type;
     c.reader_qos = reader_qos_for(list);
-    c.id = server_.add_channel({topic, "cdr", type->support->ros_name, schema, "ros2msg"});
+    // Transient-local topics (the scene, scene markers) are latched: a client subscribing
+    // after the reader already exists still gets the newest sample at once.
+    const bool latched = c.reader_qos.durability == dds::Durability::transient_local;
+    c.id = server_.add_channel({topic, "cdr", type->support->ros_name, schema, "ros2msg", latched});
     channels_.emplace(key, std::move(c));
   }
   for (auto it = channels_.begin(); it != channels_.end();) {

@@ -2,7 +2,8 @@
 // one's included) whose type palpate knows becomes a Foxglove channel (cdr, ros2msg schema
 // from idl/); channels go when their last writer goes. A DDS reader is made only while some
 // client subscribes, and forwards each sample's bytes as they came off the wire (the CDR
-// encapsulation header included), stamped with their receive time.
+// encapsulation header included), stamped with their receive time. Transient-local topics
+// are latched channels (the server hands the newest sample to each new subscription).
 //
 // Threads: refresh() runs on the owner's thread (the view's update): it asks the server which
 // channels have subscribers and opens or closes readers to match, so a subscription takes

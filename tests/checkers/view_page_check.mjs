@@ -71,8 +71,10 @@ const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'palpate-chromium-'));
 const chrome = spawn('/usr/bin/chromium', ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic',
   '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync',
   '--user-data-dir=' + profile, '--remote-debugging-port=0', '--window-size=1280,800', 'about:blank'],
-  { stdio: ['ignore', 'ignore', 'pipe'] });
-const cleanup = () => { try { chrome.kill('SIGKILL'); } catch {} fs.rmSync(profile, { recursive: true, force: true }); };
+  { stdio: ['ignore', 'ignore', 'pipe'], detached: true });
+// Chromium's renderer, GPU and utility processes outlive a killed parent: kill its whole
+// process group (detached: it leads one of its own).
+const cleanup = () => { try { process.kill(-chrome.pid, 'SIGKILL'); } catch {} fs.rmSync(profile, { recursive: true, force: true }); };
 process.on('exit', cleanup);
 let lastProbe = null;
 setTimeout(() => fail('timed out after ' + timeoutS + ' s' + (lastProbe && lastProbe.lit_fraction < 0.05 ? ': the canvas stayed blank' : ''),

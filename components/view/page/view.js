@@ -5,6 +5,9 @@
 'use strict';
 
 const HISTORY_S = 10;
+// Text figures are redrawn every few states, not at the state rate: each DOM change costs a
+// repaint of the page (in software, where there is no GPU).
+const TEXT_EVERY_N_STATES = 6;
 const view = {
   states: 0, scene_revision: null, meshes: 0, last: null, connected: false,
   series: { penetration: [], force: [], latency: [] },
@@ -13,8 +16,13 @@ window.palpateView = view;
 
 // --- 3D scene ----------------------------------------------------------------------------
 const container = document.getElementById('scene');
-const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-renderer.setPixelRatio(window.devicePixelRatio || 1);
+// At most ?fps=N frames/s (default 15), no antialiasing, one pixel per CSS pixel: where WebGL
+// is software (a headless browser, a remote desktop) every frame costs a CPU of the machine
+// that may also run the loop (docs/view.md has the figures).
+const FPS = Math.min(60, Math.max(1, Number(new URLSearchParams(location.search).get('fps')) || 15));
+const MIN_FRAME_INTERVAL_MS = 1000 / FPS;
+const renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true });
+renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 1));
 renderer.setClearColor(0x15171c);
 container.appendChild(renderer.domElement);
 const scene3 = new THREE.Scene();
@@ -89,6 +97,7 @@ function loadScene(revision) {
         controls.update();
         view.framed = true;
       }
+      requestDraw();
     }).catch((e) => { view.scene_error = String(e); });
 }
 
@@ -118,15 +127,18 @@ function onState(s) {
   setArrow(forceArrow, c ? v3(c.tip_S) : new THREE.Vector3(), v3(s.force_S).multiplyScalar(s.force_scale_m_per_N), 0.2);
   push(view.series.force, t, s.force_N);
   push(view.series.latency, t, s.latency_s === null ? null : s.latency_s * 1e3);
-  document.getElementById('in_contact').textContent = c ? (c.in_contact ? 'yes (' + c.strategy + ')' : 'no') : '–';
-  document.getElementById('penetration').textContent = c ? fmt(c.penetration_m, 1e3, 2, 'mm') : '–';
-  document.getElementById('force').textContent = fmt(s.force_N, 1, 2, 'N');
-  document.getElementById('latency').textContent = fmt(s.latency_s, 1e3, 2, 'ms');
+  if (view.states % TEXT_EVERY_N_STATES === 1) {
+    document.getElementById('in_contact').textContent = c ? (c.in_contact ? 'yes (' + c.strategy + ')' : 'no') : '–';
+    document.getElementById('penetration').textContent = c ? fmt(c.penetration_m, 1e3, 2, 'mm') : '–';
+    document.getElementById('force').textContent = fmt(s.force_N, 1, 2, 'N');
+    document.getElementById('latency').textContent = fmt(s.latency_s, 1e3, 2, 'ms');
+  }
   if (s.scene_revision !== null && s.scene_revision !== view.scene_revision && view.requested !== s.scene_revision) {
     view.requested = s.scene_revision;
     loadScene(s.scene_revision);
   }
   if (view.states % 15 === 1) showStatuses(s.statuses);
+  requestDraw();
 }
 
 function showStatuses(statuses) {
@@ -213,12 +225,23 @@ view.probe = () => {
     force_N: view.last ? view.last.force_N : null, arrow, lit_fraction: lit / (w * h / 7), canvas: [rect.left, rect.top, rect.width, rect.height] };
 };
 
-function frame() {
-  controls.update();
-  renderer.render(scene3, camera);
-  drawChart('chart_penetration', view.series.penetration, '#5aa9ff');
-  drawChart('chart_force', view.series.force, '#ff6b5a');
-  drawChart('chart_latency', view.series.latency, '#c8e36b');
-  requestAnimationFrame(frame);
+// Drawn on demand — when a state arrives, the scene loads or the camera moves — and at most
+// every MIN_FRAME_INTERVAL_MS, not at the display's 60 Hz.
+let framePending = false, lastFrameMs = 0;
+function requestDraw() {
+  if (framePending) return;
+  framePending = true;
+  const wait = Math.max(0, lastFrameMs + MIN_FRAME_INTERVAL_MS - performance.now());
+  setTimeout(() => requestAnimationFrame(() => {
+    framePending = false;
+    lastFrameMs = performance.now();
+    renderer.render(scene3, camera);
+    drawChart('chart_penetration', view.series.penetration, '#5aa9ff');
+    drawChart('chart_force', view.series.force, '#ff6b5a');
+    drawChart('chart_latency', view.series.latency, '#c8e36b');
+    view.frames = (view.frames || 0) + 1;
+  }), wait);
 }
-requestAnimationFrame(frame);
+controls.addEventListener('change', requestDraw);
+window.addEventListener('resize', requestDraw);
+requestDraw();

@@ -2,8 +2,8 @@
 // bridging every topic of the domain, the view topics it makes from the loop (markers with
 // the paper's force overlay, /tf), and a browser page at http://127.0.0.1:8765/.
 //
-// It runs in its own process at a low priority (its server thread is niced; the demo
-// graph starts the process with `nice`): nothing it does is on the haptic loop. Inputs are
+// It runs in its own process at a low priority (the demo graph's `nice: 10`; the server
+// thread is niced further): nothing it does is on the haptic loop. Inputs are
 // latest-value subscriptions read at `rate_hz`; slow clients get the newest sample only (the
 // server drops older ones per subscription), so a slow browser costs the view, not the loop.
 //
@@ -16,8 +16,6 @@
 #include <palpate/view/view_model.hpp>
 
 #include "src/topic_bridge.hpp"
-
-#include <sys/resource.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -92,8 +90,6 @@ class View : public Component {
     if (bridge_all_) bridge_ = std::make_unique<view::TopicBridge>(*context().participant, *server_);
     palpate::logger(context().name)->info("view: ws://{}:{} (Foxglove), http://{}:{}/ (browser)", options_.address,
                                          server_->port(), options_.address, server_->port());
-    // The view is never on the loop: its update thread yields to everything else.
-    setpriority(PRIO_PROCESS, 0, 10);
     last_discovery_ns_ = 0;
     published_scene_revision_ = -1;
   }

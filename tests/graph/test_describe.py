@@ -35,7 +35,7 @@ class Describe(unittest.TestCase):
             for p in c["ports"]:
                 self.assertTrue(p["topic"].startswith("/"), (t, p))
                 self.assertIn(p["direction"], ("in", "out"), (t, p))
-                self.assertRegex(p["ros_type"], r"^[a-z_]+/msg/[A-Za-z0-9]+$", (t, p))
+                self.assertRegex(p["ros_type"], r"^[a-z][a-z0-9_]*/msg/[A-Za-z0-9]+$", (t, p))
                 self.assertTrue(p["qos"], (t, p))
                 if p["direction"] == "in":
                     self.assertIn(p["callback"], ("latest value", "real-time callback", "callback, may allocate"))

@@ -32,8 +32,8 @@ class TeleopChain(unittest.TestCase):
         # The handle starts at q_start = [0, 0, 0.2, 0, 0, 0, 0]: p ≈ (0, −0.3273, −0.0594).
         with open(scenario, "w") as f:
             f.write("stiffness: 300\ndamping: 8\nmass: 0.3\npath:\n"
-                    "  - {t: 0, p: [0, -0.3273, -0.0594]}\n  - {t: 8, p: [0, -0.3273, -0.0594]}\n"
-                    "  - {t: 9, p: [0, -0.3773, -0.0594]}\n")
+                    "  - {t: 0, p: [0, -0.3273, -0.0594]}\n  - {t: 14, p: [0, -0.3273, -0.0594]}\n"
+                    "  - {t: 15, p: [0, -0.3773, -0.0594]}\n")
         graph = os.path.join(tmp, "graph.yaml")
         with open(graph, "w") as f:
             f.write(f"""
@@ -57,14 +57,15 @@ processes:
         launcher = subprocess.Popen([os.path.join(ROOT, "bringup", "launch"), graph, "--container", CONTAINER],
                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         try:
-            # The hand holds still until t = 8 s of simulated time (which starts with the first
-            # command, about when the graph is up), then moves for 1 s.
+            # The hand holds still until t = 14 s of simulated time (which starts with the first
+            # command, about when the graph is up), then moves for 1 s. The holding time leaves
+            # room for a loaded machine: each sample is a CLI process that discovers the graph.
             start = time.time()
             time.sleep(2.0)
             mtm0 = position(CLI, "/MTMR/measured_cp", env)
             psm0 = position(CLI, "/PSM1/measured_cp", env)
-            self.assertLess(time.time() - start, 7.5, "too slow to sample before the motion")
-            time.sleep(max(0.0, 12.0 - (time.time() - start)))
+            self.assertLess(time.time() - start, 13.5, "too slow to sample before the motion")
+            time.sleep(max(0.0, 18.0 - (time.time() - start)))
             mtm1 = position(CLI, "/MTMR/measured_cp", env)
             psm1 = position(CLI, "/PSM1/measured_cp", env)
         finally:

@@ -5,7 +5,7 @@ PALPATE_TRANSPORT=network on both sides (multicast discovery on the veth; no loo
 nothing on the machine's own interfaces). From the second host:
 
 - `palpate topic list` (Cyclone DDS) sees the loop's topics;
-- `palpate bag record` (Fast DDS) records /palpate/contact at the loop's rate;
+- `palpate bag record` (Fast DDS) records /palpate/contact at > 500 Hz;
 - the live view (palpate::View, its own graph) advertises the loop's topics to a Foxglove
   client on that host's loopback, which decodes /palpate/contact from the advertised schema.
 
@@ -106,7 +106,7 @@ class RemoteMonitoring(unittest.TestCase):
     def test_2_record_from_the_other_host(self):
         out_dir = os.path.join(self.tmp, "bag")
         r = subprocess.run(in_ns("watch", [PALPATE, "--backend", "fastdds", "bag", "record", "/palpate/contact",
-                                           "-o", out_dir, "--duration", "4"]),
+                                           "-o", out_dir, "--duration", "8"]),
                            env=self.env, capture_output=True, text=True, timeout=60)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         info = subprocess.run([PALPATE, "bag", "info", out_dir], capture_output=True, text=True, timeout=30)
@@ -114,7 +114,11 @@ class RemoteMonitoring(unittest.TestCase):
         self.assertTrue(line, info.stdout)
         count = int(line[0].split("Count:")[1].split("|")[0]) if "Count:" in line[0] else None
         self.assertIsNotNone(count, info.stdout)
-        self.assertGreater(count, 4 * 500, info.stdout)  # the loop's ~1 kHz, over a network hop
+        # The loop's ~1 kHz over a network hop, for as long as the recorder had its writer
+        # (discovery across the hop takes a few seconds on a loaded machine).
+        duration_s = float(info.stdout.split("Duration:")[1].split("s")[0])
+        self.assertGreater(duration_s, 2.0, info.stdout)
+        self.assertGreater(count / duration_s, 500, info.stdout)
 
     def test_3_view_on_the_other_host(self):
         r = subprocess.run(in_ns("watch", ["node", os.path.join(CHECKERS, "view_live_check.mjs"),

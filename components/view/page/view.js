@@ -121,7 +121,7 @@ function onState(s) {
     tip.position.copy(pTip); tip.scale.setScalar(Math.max(0.1 * r, 0.0005));
     spr.position.copy(pTip); spr.scale.setScalar(r);
     proxy.position.copy(pProxy); proxy.scale.setScalar(Math.max(0.2 * r, 0.0008));
-    setArrow(normalArrow, pProxy, c.in_contact ? v3(c.normal_S).multiplyScalar(2 * r) : new THREE.Vector3(), 0.25);
+    setArrow(normalArrow, pProxy, c.in_contact ? v3(c.normal_S).multiplyScalar(r) : new THREE.Vector3(), 0.2);
     push(view.series.penetration, t, c.penetration_m * 1e3);
   }
   setArrow(forceArrow, c ? v3(c.tip_S) : new THREE.Vector3(), v3(s.force_S).multiplyScalar(s.force_scale_m_per_N), 0.2);

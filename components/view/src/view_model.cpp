@@ -143,9 +143,10 @@ void ViewModel::contact_markers(int64_t stamp_ns, MarkerArray& out) const {
   set_color(m.back().color(), 0.3f, 0.6f, 1.0f, 0.25f);
   m.push_back(sphere(frame, stamp_ns, kProxy, p_SoP_S, std::max(0.2 * r_m, 0.0008)));
   set_color(m.back().color(), 0.2f, 1.0f, 0.4f, 1.0f);
-  // The normal is drawn from the proxy, where the surface pushes back, one SPR radius long.
+  // The normal is drawn from the proxy, where the surface pushes back, one SPR radius long
+  // (shorter than the force arrow of a firm press, so the two stay apart).
   const Eigen::Vector3d n_S = c.in_contact() ? get_xyz(c.normal()) : Eigen::Vector3d::Zero();
-  m.push_back(arrow(frame, stamp_ns, kNormal, p_SoP_S, p_SoP_S + 2 * r_m * n_S, 0.05 * r_m));
+  m.push_back(arrow(frame, stamp_ns, kNormal, p_SoP_S, p_SoP_S + r_m * n_S, 0.05 * r_m));
   set_color(m.back().color(), 0.9f, 0.9f, 0.9f, 0.8f);
   // The force on the hand, shown at the tool tip in S: zero length out of contact.
   const Eigen::Vector3d f_S = force_S();

@@ -3,6 +3,7 @@
 #include <palpate/framework/pose_msgs.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -21,6 +22,16 @@ double percentile(std::vector<double> v, double q) {
 }
 
 double norm3(const double* f) { return std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]); }
+
+/// A mesh id as a file name: ids come from the wire or from a recording, so nothing in them
+/// may name another directory ('/', "..") — anything but [A-Za-z0-9_.-] becomes '_'.
+std::string file_safe(const std::string& id) {
+  std::string out = id.empty() ? "unnamed" : id;
+  for (char& c : out)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.')) c = '_';
+  if (out.find_first_not_of('.') == std::string::npos) out = "_" + out;  // ".", ".."
+  return out;
+}
 }  // namespace
 
 RunRecord::RunRecord() {
@@ -126,7 +137,7 @@ size_t RunRecord::write_folder(const std::string& out_dir) const {
   for (const auto& mesh : scene_->meshes()) {
     Eigen::Isometry3d X_SK = Eigen::Isometry3d::Identity();
     if (!from_msg(mesh.pose(), X_SK)) continue;  // a malformed pose: nothing to place
-    std::ofstream f(out_dir + "/scene_" + mesh.id() + ".obj");
+    std::ofstream f(out_dir + "/scene_" + file_safe(mesh.id()) + ".obj");
     f << "# " << mesh.id() << " in " << mesh.header().frame_id() << " (m), recorded from /palpate/scene\n";
     for (const auto& v : mesh.mesh().vertices()) {
       const Eigen::Vector3d p_S = X_SK * get_xyz(v);

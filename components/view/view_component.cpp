@@ -27,13 +27,19 @@ namespace {
 const char* kStateSchema = R"({"type":"object","description":"palpate view state: contact (scene frame S, m), force on the hand shown in S (N), loop latency (s), component statuses"})";
 
 /// Writes `text` to dir/name through a temporary and a rename, so a reader never sees half.
-void write_atomically(const std::filesystem::path& dir, const std::string& name, const std::string& text) {
+/// False (the old file stays) if either step fails: a full disk or a cleaned /tmp must cost
+/// the page its scene, not stop the view.
+bool write_atomically(const std::filesystem::path& dir, const std::string& name, const std::string& text) {
   const auto tmp = dir / (name + ".tmp");
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
     f << text;
+    f.flush();
+    if (!f) return false;
   }
-  std::filesystem::rename(tmp, dir / name);
+  std::error_code ec;
+  std::filesystem::rename(tmp, dir / name, ec);
+  return !ec;
 }
 }  // namespace
 
@@ -112,7 +118,9 @@ class View : public Component {
       published_scene_revision_ = model_->scene_revision();
       model_->scene_markers(now_ns, markers_);
       scene_markers_pub_->publish(markers_);
-      write_atomically(live_dir_, "scene.json", model_->scene_json());
+      if (!write_atomically(live_dir_, "scene.json", model_->scene_json()))
+        palpate::logger(context().name)->warn("view: cannot write {}/scene.json: the page keeps its old scene",
+                                              live_dir_.string());
     }
     model_->contact_markers(now_ns, markers_);
     if (!markers_.markers().empty()) markers_pub_->publish(markers_);
@@ -150,9 +158,10 @@ class View : public Component {
   std::unique_ptr<dds::Subscription<view::WrenchStamped>> wrench_;
   std::unique_ptr<dds::Subscription<view::PoseStamped>> psm_cp_, mtm_cp_;
   std::unique_ptr<dds::Subscription<view::Scene>> scene_;
-  std::unique_ptr<dds::Subscription<view::ComponentStatus>> status_;
+  // Declared before the subscription whose callback fills them, so they outlive it.
   std::mutex status_mutex_;
   std::vector<view::ComponentStatus> statuses_;
+  std::unique_ptr<dds::Subscription<view::ComponentStatus>> status_;
   std::unique_ptr<dds::Publisher<view::MarkerArray>> markers_pub_, scene_markers_pub_;
   std::unique_ptr<dds::Publisher<view::TFMessage>> tf_pub_;
   view::MarkerArray markers_;

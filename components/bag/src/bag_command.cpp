@@ -103,7 +103,7 @@ int BagCommand::record(const std::string& backend, int domain_id) {
   Recorder recorder(join(backend, domain_id, "palpate_bag_record"), o);
   std::cerr << "palpate bag: recording into " << o.output_dir << " (Ctrl-C stops)\n";
   const auto start = std::chrono::steady_clock::now();
-  while (!g_stop) {
+  while (!g_stop && !recorder.failed()) {  // a write error ends the recording (stop() says why)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     if (duration_s_ > 0 && std::chrono::steady_clock::now() - start > std::chrono::duration<double>(duration_s_)) break;
   }

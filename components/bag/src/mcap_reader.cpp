@@ -192,10 +192,16 @@ void McapReader::read_chunk(const uint8_t* content, uint64_t length, uint64_t of
   } catch (const std::invalid_argument&) {
     throw McapError(Kind::unknown_compression, offset, "chunk compression '" + compression_name + "'");
   }
-  // Guard the allocation: zstd and lz4 cannot expand data by more than ~255x.
-  if (uncompressed_size > 256 * records_size + 1024)
+  // Guard the allocation a file's own field asks for: a few bytes of a hostile (or broken)
+  // file must not make the reader allocate gigabytes. Compression ratios alone do not bound
+  // it (zstd's RLE blocks expand without limit), so the bound is absolute.
+  if (compression == Compression::none && uncompressed_size != records_size)
+    throw McapError(Kind::malformed, offset, "uncompressed chunk of " + std::to_string(records_size) +
+                                                 " bytes says it holds " + std::to_string(uncompressed_size));
+  if (uncompressed_size > options_.max_chunk_bytes)
     throw McapError(Kind::malformed, offset, "chunk uncompressed_size " + std::to_string(uncompressed_size) +
-                                                 " is implausible for " + std::to_string(records_size) + " bytes");
+                                                 " is over the reader's limit of " +
+                                                 std::to_string(options_.max_chunk_bytes) + " bytes");
   std::vector<uint8_t> chunk;
   chunk.swap(chunk_);  // the member keeps its capacity across chunks
   if (!decompress(compression, records, records_size, uncompressed_size, chunk))

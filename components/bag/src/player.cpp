@@ -158,6 +158,10 @@ PlayResult play(dds::Participant& participant, const PlayerOptions& options, con
       }
     }
     if (!stop) ++result.passes;
+    if (options.loop && !started) {  // nothing playable: looping would only spin
+      log->warn("--loop: a pass published nothing, stopping");
+      break;
+    }
   } while (options.loop && !stop);
   return result;
 }

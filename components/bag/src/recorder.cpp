@@ -99,6 +99,10 @@ struct Recorder::Impl {
   std::atomic<bool> stopping{false};
   std::atomic<bool> writer_done{false};
   std::exception_ptr writer_error;
+  /// The writer thread stopped on an error (disk full, EIO): callbacks stop queueing, so
+  /// memory does not grow with what can no longer be written.
+  std::atomic<bool> writer_failed{false};
+  std::atomic<uint64_t> dropped_after_failure{0};
 
   // Writer thread state.
   std::unique_ptr<McapWriter> writer;
@@ -110,6 +114,10 @@ struct Recorder::Impl {
   std::thread discovery_thread, writer_thread;
 
   void enqueue(uint32_t topic, const uint8_t* data, size_t length, const dds::SampleInfo& info) {
+    if (writer_failed.load(std::memory_order_relaxed)) {
+      dropped_after_failure.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
     std::lock_guard<std::mutex> lock(queue_mutex);
     incoming.entries.push_back({topic, uint64_t(dds::now_ns()), uint64_t(std::max<int64_t>(info.source_timestamp_ns, 0)),
                                 incoming.bytes.size(), length});
@@ -264,6 +272,9 @@ struct Recorder::Impl {
       close_file();
     } catch (...) {
       writer_error = std::current_exception();
+      writer_failed = true;
+      std::lock_guard<std::mutex> lock(queue_mutex);
+      incoming.clear();
     }
     timespec cpu{};
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu);
@@ -303,6 +314,8 @@ Recorder::Recorder(std::shared_ptr<dds::Participant> participant, RecorderOption
   i.writer_thread = std::thread([&i] { i.writer_loop(); });
   i.discovery_thread = std::thread([&i] { i.discovery_loop(); });
 }
+
+bool Recorder::failed() const { return impl_ && impl_->writer_failed.load(); }
 
 Recorder::~Recorder() {
   if (!impl_) return;

@@ -218,6 +218,29 @@ TEST(BadFiles, ChunkWithBadCrcIsNamedWithItsOffset) {
   EXPECT_NE(test::run_mcap_check(w.path).exit_code, 0);
 }
 
+TEST(BadFiles, ChunkClaimingHugeSizeIsNamedNotAllocated) {
+  const Written w = write_sample_file("huge_chunk.mcap", Compression::zstd);
+  std::vector<uint8_t> b = slurp(w.path);
+  const uint64_t chunk = first_record(b, Opcode::chunk);
+  ASSERT_GT(chunk, 0u);
+  // uncompressed_size: after opcode (1), record length (8), start and end times (8 + 8).
+  const uint64_t huge = uint64_t{1} << 40;
+  for (int i = 0; i < 8; ++i) b[chunk + 25 + i] = static_cast<uint8_t>(huge >> (8 * i));
+  dump(w.path, b);
+  try {
+    McapReader(w.path).read(nullptr, false);
+    FAIL() << "a chunk claiming 1 TiB read without error";
+  } catch (const McapError& e) {
+    EXPECT_EQ(e.kind(), McapError::Kind::malformed);
+    EXPECT_EQ(e.offset(), chunk);
+    EXPECT_NE(std::string(e.what()).find("limit"), std::string::npos) << e.what();
+  }
+  const ReadStatus st = McapReader(w.path).read([](const MessageView&) {}, true);
+  EXPECT_FALSE(st.complete);
+  ASSERT_TRUE(st.error.has_value());
+  EXPECT_EQ(st.stopped_at_offset, chunk);
+}
+
 TEST(BadFiles, UnknownSchemaEncodingIsNamed) {
   const std::string path = temp_path("protobuf.mcap");
   {

@@ -188,6 +188,17 @@ void FoxgloveServer::Impl::unsubscribe(Client& client, const protocol::ClientReq
 void FoxgloveServer::Impl::send_latched(Client& client, Subscription& subscription) {
   const std::vector<uint8_t>* latest = subscription.channel->latch->latest();
   if (latest == nullptr || client.closing) return;
+  // The same bounds as every other send: a client that never reads but keeps subscribing to
+  // a latched channel must not queue copy after copy of a scene.
+  const size_t buffered = client.connection->get_buffered_amount();
+  if (buffered > kHardLimitFactor * options_.client_send_buffer_bytes) {
+    close_client(client, close_code::policy_violation, "client does not read");
+    return;
+  }
+  if (buffered > options_.client_send_buffer_bytes) {
+    subscription.slot->dropped.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
   // The latch's frame carries subscription id 0; this subscriber's id goes in bytes 1..4.
   latch_frame_ = *latest;
   const uint32_t id = subscription.slot->subscription_id();

@@ -5,6 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+
 namespace palpate::view {
 
 namespace {
@@ -110,7 +112,18 @@ bool ViewModel::set_mtm_pose(const PoseStamped& msg) {
   return true;
 }
 
-void ViewModel::set_status(const ComponentStatus& status) { statuses_[status.name()] = status; }
+void ViewModel::set_status(const ComponentStatus& status) {
+  // Statuses come from any process: a non-finite figure is shown as 0, not sent to the page
+  // as null (its table formats numbers).
+  ComponentStatus s = status;
+  const auto finite = [](double x) { return std::isfinite(x) ? x : 0.0; };
+  s.rate_target_hz(finite(s.rate_target_hz()));
+  s.rate_measured_hz(finite(s.rate_measured_hz()));
+  s.period_max_s(finite(s.period_max_s()));
+  s.latency_median_s(finite(s.latency_median_s()));
+  s.latency_p99_s(finite(s.latency_p99_s()));
+  statuses_[s.name()] = std::move(s);
+}
 
 bool ViewModel::set_scene(const Scene& scene) {
   for (const auto& part : scene.meshes()) {
@@ -226,8 +239,8 @@ std::string ViewModel::state_json(int64_t stamp_ns) const {
                         {"stamp_ns", to_ns(s.header().stamp())}});
   }
   j["statuses"] = std::move(statuses);
-  // Non-finite doubles never get here (the setters refuse them), so dump() cannot throw on
-  // them; invalid UTF-8 in a status string is replaced rather than thrown on.
+  // Non-finite doubles never get here (the setters refuse or zero them); invalid UTF-8 in a
+  // status string is replaced rather than thrown on.
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 

@@ -87,6 +87,18 @@ TEST(ViewModel, NoContactMeansNoMarkersAndNonFiniteInputIsRefused) {
   EXPECT_FALSE(model.has_scene());
 }
 
+TEST(ViewModel, ANonFiniteStatusFigureReachesThePageAsZero) {
+  ViewModel model(ViewSettings{});
+  ComponentStatus st;
+  st.name("odd");
+  st.rate_measured_hz(NAN);
+  st.latency_p99_s(INFINITY);
+  model.set_status(st);
+  const nlohmann::json j = nlohmann::json::parse(model.state_json(1));
+  EXPECT_EQ(j["statuses"][0]["rate_hz"], 0.0);  // a number, not null
+  EXPECT_EQ(j["statuses"][0]["latency_p99_s"], 0.0);
+}
+
 TEST(ViewModel, SceneMarkersAreTriangleListsInTheirPoses) {
   ViewModel model(ViewSettings{});
   ASSERT_TRUE(model.set_scene(two_part_scene()));

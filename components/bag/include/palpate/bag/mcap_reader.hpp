@@ -63,6 +63,9 @@ struct McapReadOptions {
   /// Schemas must be ros2msg (what play and the node checker decode); others raise
   /// McapError{unknown_schema_encoding}.
   bool require_ros2msg = true;
+  /// Largest uncompressed chunk accepted (palpate writes 1 MiB chunks; rosbag2 768 KiB); a
+  /// larger one is McapError{malformed} rather than an allocation of whatever the file says.
+  uint64_t max_chunk_bytes = uint64_t{256} << 20;
 };
 
 class McapReader {

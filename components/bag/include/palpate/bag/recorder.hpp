@@ -68,6 +68,8 @@ class Recorder {
   RecorderReport stop();
   /// Counters so far (thread-safe).
   std::vector<RecordedTopic> topics() const;
+  /// True once the writer thread stopped on an error; stop() then throws it.
+  bool failed() const;
 
   struct Impl;
 

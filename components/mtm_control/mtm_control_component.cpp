@@ -150,6 +150,7 @@ class MtmControl : public Component {
         reading.deflection_S = get_xyz(m.deflection());
         reading.velocity_S = get_xyz(m.velocity());
         reading.stamp_ns = contact_stamp_ns = to_ns(m.header().stamp());
+        reading.received_age_s = c.age_s();
       }
       tau = &controller_->update(q_, qd_, control::haptic_input(c.sample ? &reading : nullptr, dds::now_ns()), dt);
     }

@@ -1,5 +1,7 @@
 #include <palpate/control/haptic_input.hpp>
 
+#include <algorithm>
+
 namespace palpate::control {
 
 HapticInput haptic_input(const ContactReading* newest, int64_t now_ns) {
@@ -11,7 +13,7 @@ HapticInput haptic_input(const ContactReading* newest, int64_t now_ns) {
   in.in_contact = newest->in_contact;
   in.deflection_S = newest->deflection_S;
   in.velocity_S = newest->velocity_S;
-  in.age_s = (now_ns - newest->stamp_ns) * 1e-9;
+  in.age_s = std::max((now_ns - newest->stamp_ns) * 1e-9, newest->received_age_s);
   return in;
 }
 

@@ -208,6 +208,27 @@ TEST_F(Fixture, ContactReadingAgeIsFromItsStamp) {
   EXPECT_NEAR(c.force_M().norm(), 1.6, 1e-9);
 }
 
+TEST_F(Fixture, AFutureStampDoesNotKeepAReadingFresh) {
+  // Stamped an hour ahead (a remote clock ahead of ours, or a forged stamp), received 50 ms
+  // ago with nothing since: stale by its receive time, so the haptic force fades.
+  control::ContactReading r;
+  r.in_contact = true;
+  r.deflection_S = Vector3d(0, 0.004, 0);
+  r.stamp_ns = 1'000'000'000 + 3600'000'000'000;
+  r.received_age_s = 0.05;
+  const control::HapticInput in = control::haptic_input(&r, 1'000'000'000);
+  EXPECT_NEAR(in.age_s, 0.05, 1e-12);
+  EXPECT_GT(in.age_s, params.input_deadline_s);
+  control::StiffnessController c(model, model.gravity_parameters(), params);
+  for (int i = 0; i < 200; ++i) c.update(q0(), qd, in, 0.001);  // 0.2 s: past fade_s
+  EXPECT_EQ(c.force_M().norm(), 0.0);
+  EXPECT_GT(c.status().stale_input, 0u);
+  // A reading received just now but stamped 30 ms ago is as old as its stamp.
+  r.stamp_ns = 1'000'000'000 - 30'000'000;
+  r.received_age_s = 0.0005;
+  EXPECT_NEAR(control::haptic_input(&r, 1'000'000'000).age_s, 0.03, 1e-12);
+}
+
 TEST(SamplePeriod, FromStampsWithNominalFallbacks) {
   EXPECT_DOUBLE_EQ(control::sample_period_s(5'000'000, 0, 0.001), 0.001);          // first sample
   EXPECT_NEAR(control::sample_period_s(5'000'000, 3'000'000, 0.001), 0.002, 1e-15);  // 2 ms later

@@ -163,6 +163,10 @@ PlayResult play(dds::Participant& participant, const PlayerOptions& options, con
       break;
     }
   } while (options.loop && !stop);
+  // The publishers go when this returns: give the last samples time to reach (and, when
+  // reliable, be acknowledged by) their readers first — the last sample of a play was lost
+  // when its writer was deleted right after writing it.
+  sleep_until(std::chrono::steady_clock::now() + std::chrono::milliseconds(500), stop);
   return result;
 }
 

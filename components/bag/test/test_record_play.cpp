@@ -262,7 +262,7 @@ TEST(Play, PublishesAtTheRecordedRateTimesRateOnTheRemappedTopic) {
   EXPECT_TRUE(r.errors.empty());
   EXPECT_EQ(r.passes, 1);
   ASSERT_TRUE(wait_until([&] { std::lock_guard<std::mutex> l(got.mutex); return got.stamps.size() >= size_t(kSamples); }, 5.0))
-      << got.stamps.size() << " received";
+      << got.stamps.size() << " received, first " << (got.stamps.empty() ? -1 : got.stamps.front()) << " last " << (got.stamps.empty() ? -1 : got.stamps.back());
   std::lock_guard<std::mutex> lock(got.mutex);
   ASSERT_EQ(got.stamps.size(), size_t(kSamples));
   for (int i = 0; i < kSamples; ++i) ASSERT_EQ(got.stamps[i], i) << "order or content";

@@ -17,7 +17,6 @@
 
 #include "src/topic_bridge.hpp"
 
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 

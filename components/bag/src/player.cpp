@@ -22,6 +22,9 @@ struct Output {
   std::unique_ptr<dds::DynamicSample> sample;
 };
 
+/// How long the publishers outlive the last sample (see the end of play()).
+constexpr std::chrono::milliseconds kLingerAfterLast{500};
+
 dds::QosProfile offer_for(const ChannelInfo& channel) {
   dds::QosProfile q = dds::ros2_default();
   q.name = "palpate_bag_play";
@@ -166,7 +169,7 @@ PlayResult play(dds::Participant& participant, const PlayerOptions& options, con
   // The publishers go when this returns: give the last samples time to reach (and, when
   // reliable, be acknowledged by) their readers first — the last sample of a play was lost
   // when its writer was deleted right after writing it.
-  sleep_until(std::chrono::steady_clock::now() + std::chrono::milliseconds(500), stop);
+  sleep_until(std::chrono::steady_clock::now() + kLingerAfterLast, stop);
   return result;
 }
 

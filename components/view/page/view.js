@@ -239,7 +239,6 @@ function requestDraw() {
     drawChart('chart_penetration', view.series.penetration, '#5aa9ff');
     drawChart('chart_force', view.series.force, '#ff6b5a');
     drawChart('chart_latency', view.series.latency, '#c8e36b');
-    view.frames = (view.frames || 0) + 1;
   }), wait);
 }
 controls.addEventListener('change', requestDraw);

@@ -39,12 +39,6 @@ TopicBridge::~TopicBridge() {
   }
 }
 
-size_t TopicBridge::readers() const {
-  size_t n = 0;
-  for (const auto& [key, c] : channels_) n += c.reader != nullptr;
-  return n;
-}
-
 void TopicBridge::open_reader(Channel& c) {
   const dds::TypeEntry* type = msgs::find_type(c.dds_type);
   if (!type) return;

@@ -30,11 +30,6 @@ class TopicBridge {
   /// server's subscriptions.
   void refresh(bool discover);
 
-  size_t channels() const { return channels_.size(); }
-  size_t readers() const;
-  /// Topics seen with a type palpate does not know (not bridged), for the status.
-  const std::set<std::string>& unknown_types() const { return unknown_; }
-
  private:
   struct Channel {
     uint32_t id = 0;
@@ -49,7 +44,7 @@ class TopicBridge {
   dds::Participant& participant_;
   FoxgloveServer& server_;
   std::map<std::string, Channel> channels_;  // by topic + '\n' + DDS type
-  std::set<std::string> unknown_;
+  std::set<std::string> unknown_;  // topics of types palpate does not know, logged once each
 };
 
 }  // namespace palpate::view

@@ -113,12 +113,20 @@ add_test(NAME record.run_folder
                  $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate> $<TARGET_FILE:palpate_monitor>)
 set_tests_properties(record.run_folder PROPERTIES TIMEOUT 240)
 
-# Remote monitoring: the loop on one network namespace, topic list / recorder / view on
-# another, over a veth pair with PALPATE_TRANSPORT=network (namespaces the test makes).
-add_test(NAME view.remote_monitoring
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/view/test_remote_monitoring.py
-                 $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate> ${PROJECT_SOURCE_DIR}/tests/checkers)
-set_tests_properties(view.remote_monitoring PROPERTIES TIMEOUT 240)
+# Across hosts (issue 11): the loop on three network namespaces the test makes (console,
+# patient side, monitor; tools/hosts.py), its topics, recording and view from the monitor host,
+# then one press under each impairment of the links (nftables loss; delay, jitter, duplication
+# and reordering from palpate_netem on an iptables NFQUEUE). Serial: it measures rates.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(NETFILTER_QUEUE REQUIRED IMPORTED_TARGET libnetfilter_queue)
+add_executable(palpate_netem network/palpate_netem.cpp)
+target_link_libraries(palpate_netem PRIVATE PkgConfig::NETFILTER_QUEUE)
+install(TARGETS palpate_netem RUNTIME DESTINATION lib/palpate)
+add_test(NAME network.hosts
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/network/test_hosts.py
+                 $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate> $<TARGET_FILE:palpate_monitor>
+                 $<TARGET_FILE:palpate_netem> ${PROJECT_SOURCE_DIR}/tests/checkers)
+set_tests_properties(network.hosts PROPERTIES TIMEOUT 420 RUN_SERIAL TRUE)
 
 # Faults (issue 11): one trial per case of tools/fault_trials.py's campaign (domains 180-189),
 # and a short soak (tools/soak.py, domain 190). Serial: they measure fades and rates.
@@ -130,3 +138,12 @@ add_test(NAME faults.soak
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/faults/test_soak.py
                  $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate_monitor>)
 set_tests_properties(faults.soak PROPERTIES TIMEOUT 200 RUN_SERIAL TRUE)
+
+# Hostile input over DDS (issue 11): a raw Cyclone writer sends malformed, oversized, empty,
+# mis-stamped and 10x-rate samples on every topic the closed loop reads.
+add_executable(hostile_publisher hostile/hostile_publisher.c)
+target_link_libraries(hostile_publisher PRIVATE palpate_msgs_c m)
+add_test(NAME hostile.input
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/hostile/test_hostile_input.py
+                 $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate_monitor> $<TARGET_FILE:hostile_publisher>)
+set_tests_properties(hostile.input PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

@@ -3,7 +3,7 @@
 
 usage: closed_loop_graph.py [--scene FILE] [--strategy NAME] [--backend fastdds|cyclonedds|mixed] [--view PORT]
                             [--composed] [--sensed [--sensor camera|none]] [--domain N] [--radius M]
-                            [--scenario FILE] [--monitor PROGRAM] [--out FILE]
+                            [--scenario FILE] [--monitor PROGRAM] [--processes a,b,..] [--out FILE]
 
 --backend mixed (default) puts mtm_sim, psm_sim and collision on Fast DDS and mtm_control and
 teleop on Cyclone DDS; --composed runs every component in one process (one participant). --sensed: the collision mesh comes from a simulated depth
@@ -12,7 +12,10 @@ camera watching the scene (DepthCameraSim → /camera/depth/points → Perceptio
 processes, so either can be stopped and replaced mid-run. --sensor none leaves the sensor
 out: launch one beside the graph (bringup/sensors/*.yaml) and swap it mid-run. --monitor adds
 a process running PROGRAM --quiet (palpate_monitor: a monitor that is part of the graph, as
-the fault trials kill it).
+the fault trials kill it). --processes keeps only the named processes (mtm, control, teleop,
+psm, collision, camera, perception, view, monitor): one host's share of a graph that runs across
+several (tools/hosts.py). --qos TOPIC=PROFILE,.. adds QoS overrides to every process (both
+ends of a topic must agree: a reliable reader does not match a best-effort writer).
 """
 import argparse
 import json
@@ -136,24 +139,37 @@ MIXED = {"mtm": "fastdds", "control": "cyclonedds", "teleop": "cyclonedds", "psm
 
 
 def graph(scene, strategy, backend, composed, domain, radius, sensed=False, sensor="camera", view_port=None,
-          scenario="config/scenarios/closed_loop_probe.yaml", monitor=None):
+          scenario="config/scenarios/closed_loop_probe.yaml", monitor=None, processes=None, qos=None):
     vendors = {"mixed": ", mixing both vendors", "fastdds": " on Fast DDS",
                "cyclonedds": " on Cyclone DDS"}[backend]
     out = HEADER.format(layout="all components in one process" if composed else "one component per process",
                         vendors=vendors, domain=domain)
     fill = dict(scene="''" if sensed else scene, strategy=strategy, radius=radius, scenario=scenario)
-    sensing = ""
+    blocks = {}  # process name -> its text, in graph order
     if sensed:
         if sensor == "camera":
-            sensing += CAMERA.format(scene=scene, camera_backend="cyclonedds" if backend == "mixed" else backend)
-        sensing += PERCEPTION.format(perception_backend="fastdds" if backend == "mixed" else backend)
+            blocks["camera"] = CAMERA.format(scene=scene, camera_backend="cyclonedds" if backend == "mixed" else backend)
+        blocks["perception"] = PERCEPTION.format(perception_backend="fastdds" if backend == "mixed" else backend)
     if view_port is not None:
         # The live view in a process of its own: never on the loop, whatever it serves.
-        sensing += VIEW.format(view_backend="cyclonedds" if backend == "mixed" else backend, port=view_port)
+        blocks["view"] = VIEW.format(view_backend="cyclonedds" if backend == "mixed" else backend, port=view_port)
     if monitor is not None:
-        sensing += MONITOR.format(monitor_backend="cyclonedds" if backend == "mixed" else backend,
-                                  program=json.dumps(monitor))
+        blocks["monitor"] = MONITOR.format(monitor_backend="cyclonedds" if backend == "mixed" else backend,
+                                           program=json.dumps(monitor))
+    if processes is not None:
+        unknown = set(processes) - set(COMPONENTS) - {"camera", "perception", "view", "monitor"}
+        if unknown:
+            raise SystemExit("closed_loop_graph.py: unknown process(es) " + ", ".join(sorted(unknown)))
+    keep = (lambda name: processes is None or name in processes)
+
+    def overrides(own):
+        merged = dict(own, **(qos or {}))
+        return "    qos_overrides: {%s}\n" % ", ".join("%s: %s" % kv for kv in merged.items()) if merged else ""
+    sensing = "".join(text.replace("    max_restarts: 5\n", "    max_restarts: 5\n" + overrides({}), 1)
+                      for name, text in blocks.items() if keep(name))
     if composed:
+        if processes is not None:
+            raise SystemExit("closed_loop_graph.py: --processes splits the one-process-per-component graph, not --composed")
         b = "fastdds" if backend == "mixed" else backend
         out += f"  - name: loop\n    backend: {b}\n" + RESTART
         out += "    qos_overrides: {/MTMR/servo_jf: loop, /PSM1/servo_cp: loop}\n    components:\n"
@@ -161,11 +177,12 @@ def graph(scene, strategy, backend, composed, domain, radius, sensed=False, sens
             out += COMPONENTS[name][1].format(**fill)
         return out + sensing
     for name in ("mtm", "control", "teleop", "psm", "collision"):
+        if not keep(name):
+            continue
         topic, text = COMPONENTS[name]
         b = MIXED[name] if backend == "mixed" else backend
         out += f"  - name: {name}\n    backend: {b}\n" + RESTART
-        if topic:
-            out += f"    qos_overrides: {{{topic}: loop}}\n"
+        out += overrides({topic: "loop"} if topic else {})
         out += "    components:\n" + text.format(**fill)
     return out + sensing
 
@@ -185,10 +202,14 @@ def main():
     ap.add_argument("--scenario", default="config/scenarios/closed_loop_probe.yaml",
                     help="operator scenario of mtm_sim")
     ap.add_argument("--monitor", default=None, metavar="PROGRAM", help="add a process running PROGRAM --quiet")
+    ap.add_argument("--processes", default=None, metavar="a,b,..", help="only these processes of the graph")
+    ap.add_argument("--qos", default=None, metavar="TOPIC=PROFILE,..",
+                    help="QoS profile overrides for every process (e.g. the loop topics reliable, to compare)")
     ap.add_argument("--out", default="-")
     a = ap.parse_args()
     text = graph(a.scene, a.strategy, a.backend, a.composed, a.domain, a.radius, a.sensed, a.sensor, a.view,
-                 a.scenario, a.monitor)
+                 a.scenario, a.monitor, a.processes.split(",") if a.processes else None,
+                 dict(kv.split("=", 1) for kv in a.qos.split(",")) if a.qos else None)
     if a.out == "-":
         sys.stdout.write(text)
     else:

@@ -152,6 +152,7 @@ class FastWriter : public WriterImpl, public fdds::DataWriterListener {
 
 class FastReader : public ReaderImpl, public fdds::DataReaderListener {
  public:
+  static constexpr size_t kKeptCopyBytes = 1 << 20;
   void on_data_available(fdds::DataReader* reader) override {
     fdds::SampleInfo info;
     while (reader->take_next_sample(&raw, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
@@ -160,6 +161,9 @@ class FastReader : public ReaderImpl, public fdds::DataReaderListener {
       si.source_timestamp_ns = info.source_timestamp.to_ns();
       si.reception_steady_ns = steady_ns();
       sink->deliver(raw.bytes.data(), raw.bytes.size(), si);
+      // One huge sample (a hostile 8 MB JointState) must not leave this copy that large for
+      // good; below the threshold the capacity is kept, so loop samples never allocate here.
+      if (raw.bytes.capacity() > kKeptCopyBytes) std::vector<uint8_t>().swap(raw.bytes);
     }
   }
   EndpointStatus status() const override {

@@ -178,6 +178,18 @@ ComponentFigures Component::figures() {
   f.deadline_misses = deadline_misses_.load();
   f.period_max_s = period_max_ns_.exchange(0) * 1e-9;
   add_figures(f);  // event-driven components count their own cycles
+  for (const PortInfo& port : ports_) {
+    if (port.output || !port.status) continue;
+    const dds::EndpointStatus st = port.status();
+    const std::pair<uint64_t, const char*> drops[] = {
+        {st.malformed, "_malformed"}, {st.oversized, "_oversized"}, {st.refused, "_refused"}};
+    for (const auto& [total, suffix] : drops) {
+      const std::string key = port.name + suffix;
+      if (total == 0 && !port_reported_.count(key)) continue;  // only ports that ever dropped one
+      const std::string what = std::string(suffix + 1) + " sample(s) dropped on " + port.topic;
+      f.count(key, total, what.c_str(), port_reported_[key]);
+    }
+  }
   {
     std::lock_guard<std::mutex> lock(error_mutex_);
     if (!error_reason_.empty())

@@ -7,7 +7,8 @@
 //
 // Failure modes: creating a participant, publisher or subscription throws DdsError with the
 // vendor's return code and the topic; publish() returns false (never throws); a sample that
-// does not deserialize is dropped and counted in Subscription::status().malformed.
+// does not deserialize is dropped and counted in Subscription::status().malformed, one over
+// the subscription's byte limit in .oversized.
 #pragma once
 
 #include <palpate/dds/qos.hpp>
@@ -80,6 +81,8 @@ struct EndpointStatus {
   std::string last_incompatible_policy; ///< e.g. "RELIABILITY", empty if none
   uint64_t deadline_missed = 0;
   uint64_t malformed = 0;               ///< samples that failed to deserialize (readers)
+  uint64_t oversized = 0;               ///< samples over the reader's byte limit, not decoded
+  uint64_t refused = 0;                 ///< decoded samples the reader's accept() refused
   uint64_t received = 0;                ///< samples delivered (readers)
 };
 

@@ -7,6 +7,12 @@
 // half-written sample; after the first few samples of a given size neither side allocates
 // (vectors keep their capacity). Deliveries from several vendor threads are serialized by a
 // mutex that only delivery threads take.
+//
+// Hostile or broken writers: a sample longer than limit_bytes() is dropped before it is
+// decoded (a 10^6-element array would otherwise grow every slot for good, on the loop's
+// thread), and an accept() predicate may refuse a decoded sample before it becomes the
+// latest value, so a bad sample never displaces the good one before it. Both are counted in
+// status().
 #pragma once
 
 #include <palpate/dds/participant.hpp>
@@ -34,6 +40,8 @@ template <class T>
 class Subscription : private detail::SampleSink {
  public:
   using Callback = std::function<void(const T& sample, const SampleInfo& info)>;
+  /// False: the sample is dropped (no callback, not the latest value) and counted as refused.
+  using Accept = std::function<bool(const T& sample, const SampleInfo& info)>;
 
   /// `callback` (may be empty) runs on a vendor thread for every sample.
   Subscription(Participant& participant, const std::string& ros_topic, const QosProfile& qos,
@@ -62,10 +70,23 @@ class Subscription : private detail::SampleSink {
     return out;
   }
 
+  /// Serialized samples longer than `max_bytes` (encapsulation included) are dropped undecoded.
+  /// Call before samples flow (configure); default: no limit.
+  void limit_bytes(size_t max_bytes) { max_bytes_.store(max_bytes, std::memory_order_relaxed); }
+  size_t max_bytes() const { return max_bytes_.load(std::memory_order_relaxed); }
+  /// Call before samples flow (configure); the predicate runs on the delivery thread and must
+  /// not allocate on a real-time port.
+  void accept(Accept predicate) {
+    std::lock_guard<std::mutex> lock(delivery_mutex_);
+    accept_ = std::move(predicate);
+  }
+
   EndpointStatus status() const {
     EndpointStatus st = impl_->status();
     st.received = received_.load(std::memory_order_relaxed);
     st.malformed = malformed_.load(std::memory_order_relaxed);
+    st.oversized = oversized_.load(std::memory_order_relaxed);
+    st.refused = refused_.load(std::memory_order_relaxed);
     return st;
   }
   int matched() const { return impl_->status().matched; }
@@ -81,12 +102,20 @@ class Subscription : private detail::SampleSink {
   };
 
   void deliver(const uint8_t* data, size_t length, const SampleInfo& info) override {
+    if (length > max_bytes_.load(std::memory_order_relaxed)) {
+      oversized_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
     std::lock_guard<std::mutex> lock(delivery_mutex_);
     Slot& s = slots_[writer_];
     // The writer-side slot is private until the exchange below, so a sample that fails
     // half-way leaves nothing visible; it is overwritten by the next delivery.
     if (!type_support<T>().deserialize(data, length, &s.value)) {
       malformed_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    if (accept_ && !accept_(s.value, info)) {
+      refused_.fetch_add(1, std::memory_order_relaxed);
       return;
     }
     s.info = info;
@@ -98,6 +127,7 @@ class Subscription : private detail::SampleSink {
 
   std::string topic_;
   Callback callback_;
+  Accept accept_;
   Slot slots_[3];
   unsigned writer_ = 0;
   unsigned reader_ = 1;
@@ -105,6 +135,9 @@ class Subscription : private detail::SampleSink {
   std::mutex delivery_mutex_;
   std::atomic<uint64_t> received_{0};
   std::atomic<uint64_t> malformed_{0};
+  std::atomic<uint64_t> oversized_{0};
+  std::atomic<uint64_t> refused_{0};
+  std::atomic<size_t> max_bytes_{std::numeric_limits<size_t>::max()};
   std::unique_ptr<detail::ReaderImpl> impl_;
 };
 

@@ -21,7 +21,10 @@
 // comes from the QoS file by topic, else from the profile the port names. Each subscription
 // states whether its callback is real-time (must not allocate: the loop ports) or may
 // allocate (whole meshes and clouds). The component owns the returned endpoint and must keep
-// it while configured (the port's status() reads it).
+// it while configured (the port's status() reads it). A subscription whose callback does not
+// allocate (the loop and command ports) drops samples over kLoopSampleMaxBytes undecoded;
+// every input port's undecodable, oversized and refused samples are in the status values as
+// "<port>_malformed", "<port>_oversized", "<port>_refused" (once there is one).
 #pragma once
 
 #include <palpate/dds/participant.hpp>
@@ -57,6 +60,12 @@ struct ComponentContext {
 
 enum class LifecycleState { unconfigured, inactive, active, finalized, error };
 const char* to_string(LifecycleState state);
+
+/// The largest serialized sample a loop or command port decodes: a ContactState with 1024
+/// raw contacts (publish_contacts' maximum) is 66 kB, a 7-joint JointState under 1 kB, so
+/// 256 KiB leaves room for any real loop sample and bounds what a port's three slots can
+/// ever hold (a JointState of 10^5 positions is 800 kB).
+inline constexpr size_t kLoopSampleMaxBytes = 256 * 1024;
 
 /// What a subscription's callback may do (see the lifecycle above).
 enum class CallbackKind {
@@ -161,6 +170,7 @@ class Component {
     const CallbackKind declared = callback ? kind : CallbackKind::none;  // before the callback moves
     auto sub = std::make_unique<dds::Subscription<T>>(*context_.participant, topic, qos,
                                                       std::move(callback));
+    if (kind != CallbackKind::may_allocate) sub->limit_bytes(kLoopSampleMaxBytes);
     const dds::Subscription<T>* raw = sub.get();
     ports_.push_back({port, topic, dds::type_support<T>().dds_name, dds::type_support<T>().ros_name, false, qos.name,
                       declared, [raw] { return raw->status(); }});
@@ -186,6 +196,7 @@ class Component {
   std::atomic<int64_t> period_max_ns_{0};
   uint64_t status_cycles_ = 0;
   int64_t status_time_ns_ = 0;
+  std::map<std::string, uint64_t> port_reported_;  ///< input ports' drop counters at the last status
 };
 
 using ComponentFactory = std::function<std::unique_ptr<Component>(const ComponentContext&)>;

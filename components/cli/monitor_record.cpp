@@ -75,7 +75,7 @@ RunRecord::RunRecord(const std::string& out_dir) : out_dir_(out_dir) {
                           "dx_z,depth,contacts");
   wrench_csv_ = open_csv(out_dir_, "wrench.csv", "t_rx_s,t_stamp_s,f_x,f_y,f_z");
   status_csv_ = open_csv(out_dir_, "status.csv",
-                         "t_rx_s,name,state,rate_hz,cycles,deadline_misses,latency_median_s,latency_p99_s,last_error");
+                         "t_rx_s,name,state,rate_hz,cycles,deadline_misses,latency_median_s,latency_p99_s,last_error,values");
   handle_csv_ = open_csv(out_dir_, "handle.csv", "t_rx_s,t_stamp_s,x,y,z");
   effort_csv_ = open_csv(out_dir_, "effort.csv", "");  // its columns come with the first sample
 }
@@ -122,7 +122,11 @@ void RunRecord::add_status(const Status& s, double t_rx_s) {
     if (ch == '"' || ch == '\n' || ch == '\r') ch = '\'';  // one CSV field
   status_csv_ << t_rx_s << ',' << s.name() << ',' << s.state() << ',' << s.rate_measured_hz() << ',' << s.cycles() << ','
               << s.deadline_misses() << ',' << s.latency_median_s() << ',' << s.latency_p99_s() << ",\"" << error
-              << "\"\n";
+              << "\",\"";
+  // The component's counters, "key=value;key=value" in one field (keys and values have no ';').
+  for (size_t i = 0; i < s.values().size(); ++i)
+    status_csv_ << (i ? ";" : "") << s.values()[i].key() << '=' << s.values()[i].value();
+  status_csv_ << "\"\n";
 }
 
 void RunRecord::add_handle(const PoseStamped& p, double t_rx_s) {

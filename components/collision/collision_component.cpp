@@ -10,6 +10,11 @@
 // the query thread. /palpate/scene (palpate_msgs/Scene: every part in one sample, so a late
 // joiner rebuilds the whole scene and sees removals) is re-announced when the parts change, at
 // most once a second.
+//
+// Hostile input (docs/hostile_input.md): a PSM pose stamped more than 10 s from this host's
+// clock is refused like a non-finite one (poses_rejected_stamp; the contact would carry the
+// stamp to mtm_control), and queries past max_query_rate_hz are skipped (poses_rate_excess):
+// an extra writer on measured_cp cannot make this process query faster than that.
 #include <palpate/base/data_path.hpp>
 #include <palpate/collision/live_scene.hpp>
 #include <palpate/framework/component.hpp>
@@ -18,6 +23,7 @@
 #include <palpate/geometry/scene_io.hpp>
 #include <palpate/framework/stamp.hpp>
 #include <palpate/framework/latency_window.hpp>
+#include <palpate/framework/rate_guard.hpp>
 
 #include <atomic>
 #include <chrono>
@@ -85,6 +91,10 @@ class CollisionComponent : public Component {
     load.max_bytes = static_cast<size_t>(params().declare_int("mesh_load_max_mib", 1024, "MiB", 16, 65536,
                                                               "address space of the mesh file loader process")) << 20;
 
+    const double max_rate_hz = params().declare(
+        "max_query_rate_hz", 2000, "Hz", 10, 100000,
+        "PSM poses queried per second at most (bursts of 20 pass); the excess is skipped and counted");
+    rate_guard_ = std::make_unique<RateGuard>(max_rate_hz, 20);
     contact_pub_ = make_publisher<ContactState>("contact", "/palpate/contact", "loop");
     scene_pub_ = make_publisher<Scene>("scene", "/palpate/scene", "scene");
     cv_sub_ = make_subscription<TwistStamped>("psm_cv", "/" + psm_ + "/measured_cv", "loop");
@@ -146,12 +156,18 @@ class CollisionComponent : public Component {
     f.value("poses_rejected_non_finite", rejected_[kNonFinite].load());
     f.value("poses_rejected_outside_workspace", rejected_[kOutside].load());
     f.value("velocities_rejected", rejected_[kTooFast].load());
+    f.count("poses_rejected_stamp", rejected_[kStamp].load(), "PSM pose(s) stamped more than 10 s from now refused",
+            reported_[0]);
+    f.value("poses_rejected_malformed", rejected_[kMalformed].load());
+    f.count("poses_rate_excess", rate_excess_.load(), "PSM pose(s) beyond max_query_rate_hz skipped", reported_[1]);
     f.value("contact_lists_truncated", truncated_.load());
     std::string e;
     const auto add = [&e](const std::string& what) { e += (e.empty() ? "" : "; ") + what; };
     char b[200];
     switch (pose_problem_.load()) {
       case kNonFinite: add("psm_cp refused: the position is not finite (no contact published)"); break;
+      case kStamp: add("psm_cp refused: stamped more than 10 s from now (no contact published)"); break;
+      case kMalformed: add("psm_cp refused: not a unit quaternion (no contact published)"); break;
       case kOutside:
         std::snprintf(b, sizeof b, "psm_cp refused: the tip is %.3g m from the base origin, beyond max_tip_distance_m %.3g (no contact published)",
                       bad_value_.load(), max_tip_distance_m_);
@@ -193,7 +209,12 @@ class CollisionComponent : public Component {
       }
       if (stop_query_.load()) break;
       const dds::Latest<PoseStamped> l = pose_sub_->latest();
-      if (l.fresh) on_pose(*l.sample);
+      if (!l.fresh) continue;
+      if (!rate_guard_->admit(l.info.reception_steady_ns)) {
+        rate_excess_.store(rate_guard_->excess(), std::memory_order_relaxed);
+        continue;
+      }
+      on_pose(*l.sample);
     }
   }
 
@@ -208,6 +229,10 @@ class CollisionComponent : public Component {
     if (!p_SoT_S.allFinite()) return refuse_pose(kNonFinite, 0);
     const double distance_m = p_SoT_S.stableNorm();  // no overflow at 1e200
     if (distance_m > max_tip_distance_m_) return refuse_pose(kOutside, distance_m);
+    if (!stamp_plausible(to_ns(m.header().stamp()), dds::now_ns())) return refuse_pose(kStamp, 0);
+    // The query uses the position only, but a pose without a unit quaternion (all zeros: an
+    // empty message) is no measurement: its zero position is the RCM, a tip it never had.
+    if (Eigen::Isometry3d X_ST; !from_msg(m.pose(), X_ST)) return refuse_pose(kMalformed, 0);
     pose_problem_.store(kNone, std::memory_order_relaxed);
     // The tip's velocity: the PSM's measured_cv if it is recent, finite and plausible, else
     // none (a damping term from 1e12 m/s was the full force limit downstream).
@@ -337,7 +362,10 @@ class CollisionComponent : public Component {
   double max_tip_distance_m_ = 1, max_tip_speed_ = 3;
   // Loop-thread state; the atomics are read by add_figures.
   ContactState msg_;
-  enum : int { kNone = 0, kNonFinite, kOutside, kTooFast, kPoseProblems };
+  enum : int { kNone = 0, kNonFinite, kOutside, kTooFast, kStamp, kMalformed, kPoseProblems };
+  std::unique_ptr<RateGuard> rate_guard_;  ///< query thread only
+  std::atomic<uint64_t> rate_excess_{0};
+  uint64_t reported_[2] = {};  ///< the counters at the last status (ComponentFigures::count)
   std::atomic<uint64_t> rejected_[kPoseProblems] = {}, truncated_{0};
   std::atomic<int> pose_problem_{kNone};   // why the newest pose was refused (kNone: it was not)
   std::atomic<bool> velocity_problem_{false};  // the newest velocity was refused

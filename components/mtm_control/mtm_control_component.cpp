@@ -11,6 +11,14 @@
 // is the whole haptic loop: from the MTM sample a contact was computed from (its stamp has
 // travelled MTM → teleop → PSM → collision) to the effort command that uses it; without
 // contacts (fixture mode) it is this component's own sample-to-command time.
+//
+// Hostile input (docs/hostile_input.md): an arm state of the wrong size, with a stamp more
+// than 10 s from this host's clock, or past max_input_rate_hz is dropped and counted by name
+// (rejected_malformed, rejected_stamp, rate_excess; non-finite numbers: rejected_non_finite,
+// and the command fades). A contact with non-finite numbers or an implausible stamp is
+// refused before it becomes the latest value (contact_rejected_non_finite,
+// contact_rejected_stamp): the last good contact ages and fades as if none had come, and
+// gravity compensation goes on.
 #include <palpate/framework/backlog_filter.hpp>
 #include <palpate/framework/component.hpp>
 #include <palpate/gravity_id/gravity_id.hpp>
@@ -18,10 +26,12 @@
 #include <palpate/framework/latency_window.hpp>
 #include <palpate/msgs.hpp>
 #include <palpate/framework/pose_msgs.hpp>
+#include <palpate/framework/rate_guard.hpp>
 #include <palpate/framework/stamp.hpp>
 #include <palpate/control/stiffness_controller.hpp>
 
 #include <atomic>
+#include <cmath>
 #include <memory>
 
 namespace palpate {
@@ -54,6 +64,10 @@ class MtmControl : public Component {
         "reengage_after_s", 0.05, "s", 0.001, 10,
         "input stale this long: the contact re-engages from the deflection it has then (no kick on return)");
     reengagement_ = std::make_unique<control::Reengagement>(cp.input_deadline_s, reengage_after_s_);
+    const double max_rate_hz = params().declare(
+        "max_input_rate_hz", 2000, "Hz", 10, 100000,
+        "arm states acted on per second at most (bursts of 20 pass); the excess is dropped and counted");
+    rate_guard_ = std::make_unique<RateGuard>(max_rate_hz, 20);
     const std::string fixture = params().declare_string("fixture", "none", "virtual fixture in M instead of contacts",
                                                         {"none", "plane"});
     const Eigen::Vector3d p_MoQ_M = params().declare_vector3("plane_point", {0, -0.385, 0}, "m", -2, 2,
@@ -100,6 +114,7 @@ class MtmControl : public Component {
       wrench_.header().frame_id(arm + "_tool");
     }
     contact_sub_ = make_subscription<ContactState>("contact", "/palpate/contact", "loop");
+    contact_sub_->accept([this](const ContactState& m, const dds::SampleInfo&) { return contact_plausible(m); });
     haptic_pub_ = make_publisher<WrenchStamped>("haptic_wrench", "/palpate/haptic_wrench", "loop");
     haptic_.header().frame_id(arm + "_base");
     js_sub_ = make_subscription<JointState>("measured_js", "/" + arm + "/measured_js", "loop",
@@ -135,7 +150,15 @@ class MtmControl : public Component {
     f.cycles = cycles_.load();
     latency_.summary(&f.latency_median_s, &f.latency_p99_s);
     const auto& st = controller_->status();
-    f.count("rejected_inputs", st.rejected_non_finite + rejected_, "input(s) rejected", rejected_reported_);
+    f.count("rejected_non_finite", st.rejected_non_finite, "arm state(s) or contact(s) with non-finite numbers rejected",
+            reported_[0]);
+    f.count("rejected_malformed", rejected_malformed_.load(), "arm state(s) of the wrong size rejected", reported_[1]);
+    f.count("rejected_stamp", rejected_stamp_.load(), "arm state(s) stamped more than 10 s from now rejected", reported_[2]);
+    f.count("rate_excess", rate_excess_.load(), "arm state(s) beyond max_input_rate_hz dropped", reported_[3]);
+    f.count("contact_rejected_non_finite", contact_non_finite_.load(), "contact(s) with non-finite numbers refused",
+            reported_[4]);
+    f.count("contact_rejected_stamp", contact_stamp_.load(), "contact(s) stamped more than 10 s from now refused",
+            reported_[5]);
     f.value("skipped_backlog", skipped_backlog_.load(std::memory_order_relaxed));
     f.value("passivity_energy_J", passivity_energy_J_.load(std::memory_order_relaxed));
     f.value("passivity_dissipated_J", passivity_dissipated_J_.load(std::memory_order_relaxed));
@@ -144,11 +167,32 @@ class MtmControl : public Component {
   }
 
  private:
+  // On the contact's delivery thread, before the sample becomes the latest value: no allocation.
+  bool contact_plausible(const ContactState& m) {
+    const bool finite = get_xyz(m.deflection()).allFinite() && get_xyz(m.velocity()).allFinite() &&
+                        get_xyz(m.tool_tip()).allFinite() && get_xyz(m.proxy()).allFinite() &&
+                        get_xyz(m.normal()).allFinite() && std::isfinite(m.penetration_depth());
+    if (!finite) {
+      contact_non_finite_.fetch_add(1, std::memory_order_relaxed);
+      return false;
+    }
+    if (!stamp_plausible(to_ns(m.header().stamp()), dds::now_ns())) {
+      contact_stamp_.fetch_add(1, std::memory_order_relaxed);
+      return false;
+    }
+    return true;
+  }
+
   void on_state(const JointState& js, const dds::SampleInfo& info) {
     if (state() != LifecycleState::active) return;
     // After this process was stopped, the queued arm states are the past: no command for them.
     if (backlog_.skip(info.source_timestamp_ns, info.reception_steady_ns)) {
       skipped_backlog_.store(backlog_.skipped(), std::memory_order_relaxed);
+      return;
+    }
+    // Past the design rate (a second writer on the arm's topic): no command for it.
+    if (!rate_guard_->admit(info.reception_steady_ns)) {
+      rate_excess_.store(rate_guard_->excess(), std::memory_order_relaxed);
       return;
     }
     // A gap in the arm's samples as this process saw them (it was stopped, or the arm was):
@@ -161,7 +205,11 @@ class MtmControl : public Component {
     }
     const int n = model_->dof();
     if (static_cast<int>(js.position().size()) != n || static_cast<int>(js.velocity().size()) != n) {
-      ++rejected_;
+      rejected_malformed_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    if (!stamp_plausible(to_ns(js.header().stamp()), dds::now_ns())) {
+      rejected_stamp_.fetch_add(1, std::memory_order_relaxed);
       return;
     }
     for (int i = 0; i < n; ++i) {
@@ -230,7 +278,10 @@ class MtmControl : public Component {
   std::unique_ptr<control::Reengagement> reengagement_;
   std::atomic<uint64_t> reengagements_{0}, skipped_backlog_{0};
   BacklogFilter backlog_;  ///< on the arm state callback's thread only
-  uint64_t rejected_reported_ = 0;
+  std::unique_ptr<RateGuard> rate_guard_;  ///< on the arm state callback's thread only
+  std::atomic<uint64_t> rejected_malformed_{0}, rejected_stamp_{0}, rate_excess_{0}, contact_non_finite_{0},
+      contact_stamp_{0};
+  uint64_t reported_[6] = {};  ///< the counters at the last status (ComponentFigures::count)
   double reengage_after_s_ = 0.05;
   int64_t last_state_rx_ns_ = 0;  ///< reception of the last arm state acted on (callback thread)
   std::string mode_;
@@ -238,7 +289,6 @@ class MtmControl : public Component {
   control::PlaneFixture wall_;
   Eigen::VectorXd q_, qd_;
   int64_t last_stamp_ns_ = 0;
-  uint64_t rejected_ = 0;
   std::atomic<uint64_t> cycles_{0};
   std::atomic<double> passivity_energy_J_{0}, passivity_dissipated_J_{0};
   std::atomic<uint64_t> passivity_acted_{0};

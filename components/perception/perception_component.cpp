@@ -100,6 +100,7 @@ class PerceptionComponent : public Component {
     char stages[160];
     std::snprintf(stages, sizeof stages, "last mesh: %zu triangles; filter %.1f ms, mesh %.1f ms, clean %.1f ms",
                   last_triangles_, times_.filter_s * 1e3, times_.mesh_s * 1e3, times_.clean_s * 1e3);
+    f.value("clouds_rejected", rejected_);
     f.last_error = rejected_ ? "rejected " + std::to_string(rejected_) + " cloud(s), last: " + last_reason_ + "; " + stages
                              : std::string(stages);
   }

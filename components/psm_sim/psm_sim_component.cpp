@@ -10,7 +10,9 @@
 // the servo never jumps — and counted in the status. A servo_cp target farther than
 // `max_reach` from the RCM (the PSM base) is not a place the tool can go: it is rejected
 // before the IK sees it (a target at 1e30 m used to drive the IK into a joint-limit corner
-// it never left), and the arm keeps tracking the last good target.
+// it never left), and the arm keeps tracking the last good target. A command stamped more
+// than 10 s from this host's clock is rejected too (rejected_stamp): its stamp would go on
+// down the loop in the state messages (docs/hostile_input.md).
 #include <palpate/framework/component.hpp>
 #include <palpate/msgs.hpp>
 #include <palpate/framework/pose_msgs.hpp>
@@ -18,6 +20,7 @@
 #include <palpate/sim/psm_arm.hpp>
 
 #include <atomic>
+#include <cmath>
 #include <memory>
 
 namespace palpate {
@@ -73,6 +76,8 @@ class PsmSim : public Component {
       Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
       if (!from_msg(m.pose(), X)) {
         ++rejected_;
+      } else if (!stamp_plausible(to_ns(m.header().stamp()), dds::now_ns())) {
+        ++rejected_stamp_;
       } else if (X.translation().norm() > max_reach_m_) {
         ++out_of_reach_;
       } else {
@@ -84,8 +89,12 @@ class PsmSim : public Component {
     }
     if (jp.fresh) {
       const auto& v = jp.sample->position();
-      if (static_cast<int>(v.size()) != q_cmd_.size()) {
+      bool finite = true;
+      for (double x : v) finite = finite && std::isfinite(x);
+      if (static_cast<int>(v.size()) != q_cmd_.size() || !finite) {
         ++rejected_;
+      } else if (!stamp_plausible(to_ns(jp.sample->header().stamp()), dds::now_ns())) {
+        ++rejected_stamp_;
       } else {
         for (int i = 0; i < q_cmd_.size(); ++i) q_cmd_(i) = v[i];
         if (!arm_->set_target_joints(q_cmd_)) ++clamped_;
@@ -101,6 +110,7 @@ class PsmSim : public Component {
     f.count("rejected_malformed", rejected_.load(), "malformed command(s) rejected", reported_[0]);
     f.count("rejected_out_of_reach", out_of_reach_.load(), "target(s) beyond max_reach rejected", reported_[1]);
     f.count("clamped", clamped_.load(), "unreachable or out-of-limit command(s) clamped", reported_[2]);
+    f.count("rejected_stamp", rejected_stamp_.load(), "command(s) stamped more than 10 s from now rejected", reported_[3]);
   }
 
  private:
@@ -139,8 +149,8 @@ class PsmSim : public Component {
   double rate_hz_ = 1000;
   double max_reach_m_ = 0.5;
   uint64_t cycle_ = 0;
-  std::atomic<uint64_t> rejected_{0}, out_of_reach_{0}, clamped_{0};  // update thread counts, status reads
-  uint64_t reported_[3] = {};  ///< the counters at the last status (ComponentFigures::count)
+  std::atomic<uint64_t> rejected_{0}, out_of_reach_{0}, clamped_{0}, rejected_stamp_{0};  // update thread counts, status reads
+  uint64_t reported_[4] = {};  ///< the counters at the last status (ComponentFigures::count)
   builtin_interfaces::msg::dds_::Time_ stamp_;
   bool have_stamp_ = false;
   JointState js_;

@@ -12,10 +12,16 @@
 // following; when both arms are back the same mapping resumes with the drift absorbed
 // (a restarted PSM at home included). MTM poses farther than
 // `max_reach` from the MTM base are not a hand on a handle: rejected, counted, no command.
+// Hostile input (docs/hostile_input.md): an MTM pose stamped more than 10 s from this host's
+// clock (rejected_stamp), or past max_input_rate_hz (rate_excess, a second writer), makes no
+// command; a PSM pose that is not finite or not a unit quaternion is refused before it
+// becomes the latest value (psm_rejected_malformed).
 #include <palpate/framework/backlog_filter.hpp>
 #include <palpate/framework/component.hpp>
 #include <palpate/msgs.hpp>
 #include <palpate/framework/pose_msgs.hpp>
+#include <palpate/framework/rate_guard.hpp>
+#include <palpate/framework/stamp.hpp>
 #include <palpate/teleop/anchor_file.hpp>
 #include <palpate/teleop/teleop.hpp>
 #include <palpate/framework/log.hpp>
@@ -45,6 +51,10 @@ class TeleopComponent : public Component {
     max_reach_m_ = params().declare("max_reach", 1.0, "m", 0.1, 10, "MTM poses farther from the MTM base are rejected");
     psm_timeout_s_ = params().declare("psm_timeout_s", 0.1, "s", 0.005, 10,
                                       "stop following when the PSM's pose is older than this");
+    const double max_rate_hz = params().declare(
+        "max_input_rate_hz", 2000, "Hz", 10, 100000,
+        "MTM poses acted on per second at most (bursts of 20 pass); the excess is dropped and counted");
+    rate_guard_ = std::make_unique<RateGuard>(max_rate_hz, 20);
     teleop_ = std::make_unique<teleop::Teleop>(p);
     if (!context().state_dir.empty()) {
       anchor_path_ = context().state_dir + "/" + context().name + ".anchor";
@@ -61,6 +71,12 @@ class TeleopComponent : public Component {
     }
     out_ = make_publisher<PoseStamped>("servo_cp", "/" + psm + "/servo_cp", "command_reliable");
     psm_sub_ = make_subscription<PoseStamped>("psm_cp", "/" + psm + "/measured_cp", "loop");
+    psm_sub_->accept([this](const PoseStamped& m, const dds::SampleInfo&) {
+      Eigen::Isometry3d X;
+      if (from_msg(m.pose(), X)) return true;
+      psm_rejected_malformed_.fetch_add(1, std::memory_order_relaxed);
+      return false;
+    });
     clutch_sub_ = make_subscription<Joy>("clutch", "/footpedals/clutch", "command_reliable");
     mtm_sub_ = make_subscription<PoseStamped>("mtm_cp", "/" + mtm + "/measured_cp", "loop",
                                               [this](const PoseStamped& m, const dds::SampleInfo& info) {
@@ -68,6 +84,11 @@ class TeleopComponent : public Component {
                                                 // are a replay of the past: only the newest counts.
                                                 if (backlog_.skip(info.source_timestamp_ns, info.reception_steady_ns)) {
                                                   skipped_backlog_.store(backlog_.skipped(), std::memory_order_relaxed);
+                                                  return;
+                                                }
+                                                // Past the design rate (a second writer): no command.
+                                                if (!rate_guard_->admit(info.reception_steady_ns)) {
+                                                  rate_excess_.store(rate_guard_->excess(), std::memory_order_relaxed);
                                                   return;
                                                 }
                                                 on_mtm(m, info.reception_steady_ns);
@@ -79,6 +100,9 @@ class TeleopComponent : public Component {
     f.cycles = commands_.load();
     f.count("rejected_malformed", rejected_malformed_.load(), "malformed MTM pose(s) rejected", reported_[0]);
     f.count("rejected_out_of_reach", rejected_out_of_reach_.load(), "MTM pose(s) beyond max_reach rejected", reported_[1]);
+    f.count("rejected_stamp", rejected_stamp_.load(), "MTM pose(s) stamped more than 10 s from now rejected", reported_[2]);
+    f.count("rate_excess", rate_excess_.load(), "MTM pose(s) beyond max_input_rate_hz dropped", reported_[3]);
+    f.count("psm_rejected_malformed", psm_rejected_malformed_.load(), "malformed PSM pose(s) refused", reported_[4]);
     f.value("resume_offset_m", resume_offset_m_.load());
     f.value("psm_lost", psm_lost_.load());
     f.value("gaps", gaps_.load());
@@ -95,6 +119,11 @@ class TeleopComponent : public Component {
     }
     if (X_MH_.translation().norm() > max_reach_m_) {
       rejected_out_of_reach_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    // The command carries this stamp down the loop: one from far away is not the hand now.
+    if (!stamp_plausible(to_ns(m.header().stamp()), dds::now_ns())) {
+      rejected_stamp_.fetch_add(1, std::memory_order_relaxed);
       return;
     }
     const dds::Latest<Joy> clutch = clutch_sub_->latest();
@@ -145,7 +174,9 @@ class TeleopComponent : public Component {
   bool saved_following_ = false;         ///< what the anchor file says
   std::atomic<uint64_t> rejected_malformed_{0}, rejected_out_of_reach_{0}, anchor_save_failures_{0}, psm_lost_{0}, gaps_{0};
   int64_t last_mtm_ns_ = 0;  ///< reception (steady clock) of the last MTM pose acted on (callback thread)
-  uint64_t reported_[2] = {};  ///< the counters at the last status (ComponentFigures::count)
+  uint64_t reported_[5] = {};  ///< the counters at the last status (ComponentFigures::count)
+  std::unique_ptr<RateGuard> rate_guard_;  ///< on the MTM pose callback's thread only
+  std::atomic<uint64_t> rejected_stamp_{0}, rate_excess_{0}, psm_rejected_malformed_{0};
   std::atomic<double> resume_offset_m_{0};
   BacklogFilter backlog_;  ///< on the MTM pose callback's thread only
   std::atomic<uint64_t> skipped_backlog_{0};

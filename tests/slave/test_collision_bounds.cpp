@@ -63,7 +63,7 @@ std::string value(const ComponentFigures& f, const std::string& key) {
 struct PoseSource {
   dds::Publisher<PoseStamped> pub;
   PoseStamped p;
-  int64_t stamp_ns = 1'700'000'000'000'000'000;
+  int64_t stamp_ns = dds::now_ns();  // collision refuses stamps more than 10 s from now
   explicit PoseSource(const std::string& ns) : pub(*participant(), "/" + ns + "/psm_cp", qos()->profile("loop")) {
     p.pose().orientation().w(1);
     at(Eigen::Vector3d(0.0012, -0.0031, 0.010));  // the SPR centre 10 mm above z = 0: 5 mm into a plate there

@@ -1,0 +1,211 @@
+#!/usr/bin/python3
+"""Hostile input over DDS (issue 11): the closed loop (sensed scene, repeated press) runs while
+a raw Cyclone writer (hostile_publisher, idlc's C types, nothing of palpate) sends each case
+for about a second on every topic the loop's components read. Asserted:
+
+- every case is counted, by name, in the status `values` of each component it reaches (the
+  counter grew over the case: a case that was not delivered, or not counted, fails);
+- no process died or was restarted (same pids, no "restarting" in the launcher's log);
+- the haptic force (wrench.csv, every command's F_M) is finite and at most 8 N throughout;
+- contacts keep flowing after the last case (a contact row within every 0.1 s of the last
+  second);
+- the rate case does not drive the loop: mtm_control's commands stay under its
+  max_input_rate_hz (2 kHz) + 20 %, against the 11 kHz of samples it was sent;
+- memory: after every case once, the huge and nan cases again; each process's RSS after the
+  second pass may exceed the first pass's by at most LEAK_BOUND_KB (what is kept of the
+  largest sample seen — a vendor's reassembly buffer, a mesh slot's capacity — is kept once,
+  not per sample; a leak of the 10^5–10^6-element arrays, 0.8–8 MB each, ~20 per pass,
+  grows far past it), and the whole run by at most RSS_BOUND_KB over the warm RSS (the
+  18 MB mesh and 12 MB cloud are each kept once by the vendor and the subscription).
+
+usage: test_hostile_input.py CONTAINER MONITOR HOSTILE_PUBLISHER
+"""
+import csv
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+import soak  # noqa: E402  (processes(domain), rss_kB(pid))
+
+CONTAINER = MONITOR = HOSTILE = None
+DOMAIN = 193
+FORCE_BOUND_N = 8.0
+RSS_BOUND_KB = 96 * 1024
+LEAK_BOUND_KB = 3 * 1024
+LOOPBACK = ("<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface address=\"127.0.0.1\"/>"
+            "</Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery>"
+            "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>31</MaxAutoParticipantIndex>"
+            "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery></Domain></CycloneDDS>")
+
+# Per case: the (component, counter) pairs that must grow while it is sent. Where a component
+# ignores a field (mtm_sim times its watchdog by reception, not by stamps; teleop reads the
+# clutch's buttons, not its axes), nothing is expected of it: docs/hostile_input.md.
+EXPECTED = {
+    "nan": [("mtm_sim", "rejected_malformed"), ("mtm_control", "rejected_non_finite"),
+            ("mtm_control", "contact_rejected_non_finite"), ("teleop", "rejected_malformed"),
+            ("teleop", "psm_rejected_malformed"), ("psm_sim", "rejected_malformed"),
+            ("collision", "poses_rejected_non_finite"), ("collision", "velocities_rejected"),
+            ("collision", "scene_mesh_rejected_malformed"), ("perception", "clouds_rejected")],
+    "mismatch": [("mtm_sim", "rejected_malformed"), ("mtm_control", "rejected_malformed"),
+                 ("psm_sim", "rejected_malformed"), ("perception", "clouds_rejected"),
+                 ("collision", "scene_mesh_rejected_malformed")],
+    "huge": [("mtm_control", "measured_js_oversized"), ("mtm_control", "contact_oversized"),
+             ("mtm_sim", "servo_jf_oversized"), ("mtm_sim", "servo_jp_oversized"),
+             ("psm_sim", "servo_jp_oversized"), ("teleop", "clutch_oversized"),
+             ("collision", "scene_mesh_rejected_too_large"), ("perception", "clouds_rejected")],
+    "empty": [("mtm_sim", "rejected_malformed"), ("mtm_control", "rejected_malformed"),
+              ("mtm_control", "contact_rejected_stamp"), ("teleop", "rejected_malformed"),
+              ("psm_sim", "rejected_malformed"), ("collision", "poses_rejected_malformed"),
+              ("collision", "scene_mesh_rejected_malformed"), ("perception", "clouds_rejected")],
+    "future": [("mtm_control", "rejected_stamp"), ("mtm_control", "contact_rejected_stamp"),
+               ("teleop", "rejected_stamp"), ("psm_sim", "rejected_stamp"), ("collision", "poses_rejected_stamp")],
+    "past": [("mtm_control", "rejected_stamp"), ("mtm_control", "contact_rejected_stamp"),
+             ("teleop", "rejected_stamp"), ("psm_sim", "rejected_stamp"), ("collision", "poses_rejected_stamp")],
+    "rate": [("mtm_control", "rate_excess"), ("teleop", "rate_excess"), ("collision", "poses_rate_excess")],
+}
+CASE_S = 1.0
+DISCOVERY_S = 1.5  # hostile_publisher waits this long before its first sample
+
+
+def read_csv(path):
+    """The complete rows of a CSV file a monitor may still be writing (its last line may be cut)."""
+    try:
+        with open(path) as f:
+            return [r for r in csv.DictReader(f) if None not in r.values()]
+    except FileNotFoundError:
+        return []
+
+
+def counters(status_rows, t_until):
+    """{(component, key): the newest value} over the status rows received before t_until."""
+    out = {}
+    for r in status_rows:
+        if float(r["t_rx_s"]) > t_until:
+            break
+        for kv in (r.get("values") or "").split(";"):
+            if "=" in kv:
+                k, v = kv.split("=", 1)
+                try:
+                    out[(r["name"], k)] = float(v)
+                except ValueError:
+                    pass
+    return out
+
+
+def force(row):
+    return math.sqrt(sum(float(row[k]) ** 2 for k in ("f_x", "f_y", "f_z")))
+
+
+class HostileInput(unittest.TestCase):
+    def test_every_case_rejected_counted_and_harmless(self):
+        tmp = tempfile.mkdtemp(prefix="palpate_hostile_")
+        graph = os.path.join(tmp, "graph.yaml")
+        subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "tools", "closed_loop_graph.py"), "--sensed",
+                        "--domain", str(DOMAIN), "--scenario", "config/scenarios/repeated_press.yaml", "--out", graph],
+                       check=True)
+        env = dict(os.environ, PALPATE_DOMAIN_ID=str(DOMAIN), CYCLONEDDS_URI=LOOPBACK)
+        obs = os.path.join(tmp, "observer")
+        observer = subprocess.Popen([MONITOR, "--out", obs, "--quiet", "--duration", "120"], env=env,
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        log_path = os.path.join(tmp, "launch.log")
+        log_file = open(log_path, "w")
+        self.addCleanup(log_file.close)
+        launcher = subprocess.Popen([os.path.join(ROOT, "bringup", "launch"), graph, "--container", CONTAINER],
+                                    stdout=log_file, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        windows, outputs, t_end = {}, {}, None
+        try:
+            # Warm-up: the loop pressing (the first press starts ~1 s in), every process up.
+            deadline = time.monotonic() + 40
+            while time.monotonic() < deadline:
+                wrench = read_csv(os.path.join(obs, "wrench.csv"))
+                if len(soak.processes(DOMAIN)) >= 7 and any(force(w) > 1.0 for w in wrench):
+                    break
+                time.sleep(0.5)
+            time.sleep(2.0)
+            pids_before = soak.processes(DOMAIN)
+            self.assertGreaterEqual(len(pids_before), 7, pids_before)
+            rss_before = {n: soak.rss_kB(p) for n, p in pids_before.items()}
+            def send(case):
+                t0 = time.time() + DISCOVERY_S
+                r = subprocess.run([HOSTILE, str(DOMAIN), case, str(DISCOVERY_S + CASE_S)], capture_output=True,
+                                   text=True, timeout=60, env=env)
+                outputs[case] = r.stdout + r.stderr
+                self.assertEqual(r.returncode, 0, f"{case}: {outputs[case]}")
+                time.sleep(1.3)  # a status period (1 s) after the case, so its counters are out
+                return t0, time.time() - 1.3
+            for case in EXPECTED:
+                windows[case] = send(case)
+            rss_pass1 = {n: soak.rss_kB(p) for n, p in soak.processes(DOMAIN).items()}
+            for case in ("huge", "nan"):
+                send(case)
+            time.sleep(1.0)
+            t_end = time.time()  # the loop's last second, after every case
+            pids_after = soak.processes(DOMAIN)
+            rss_after = {n: soak.rss_kB(p) for n, p in pids_after.items()}
+        finally:
+            os.killpg(launcher.pid, signal.SIGINT)
+            try:
+                launcher.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                os.killpg(launcher.pid, signal.SIGKILL)
+                launcher.wait()
+            observer.send_signal(signal.SIGINT)
+            observer.wait(timeout=30)
+        status = read_csv(os.path.join(obs, "status.csv"))
+        wrench = read_csv(os.path.join(obs, "wrench.csv"))
+        contact = read_csv(os.path.join(obs, "contact.csv"))
+        with open(log_path) as f:
+            log = f.read()
+        report = [f"run folder {tmp}"]
+        # Counted, by name, per case.
+        missing = []
+        for case, pairs in EXPECTED.items():
+            t0, t1 = windows[case]
+            before, after = counters(status, t0 - DISCOVERY_S), counters(status, t1 + 1.3)
+            for comp, key in pairs:
+                grew = after.get((comp, key), 0) - before.get((comp, key), 0)
+                report.append(f"{case:9s} {comp:12s} {key:34s} +{grew:.0f}")
+                if grew <= 0:
+                    missing.append(f"{case}: {comp} {key}")
+        # Alive, not restarted.
+        self.assertEqual(pids_before, pids_after, "a process died or was restarted")
+        self.assertNotIn("restarting", log, log[-3000:])
+        # The haptic force: finite and bounded throughout.
+        F = [(float(w["t_rx_s"]), force(w)) for w in wrench]
+        during = [f for t, f in F if windows["nan"][0] - 1 <= t <= t_end]
+        self.assertTrue(during, "no wrench rows")
+        self.assertTrue(all(math.isfinite(f) for _, f in F), "non-finite haptic force")
+        report.append(f"largest |F_M| {max(f for _, f in F):.2f} N over {len(F)} commands")
+        self.assertLessEqual(max(f for _, f in F), FORCE_BOUND_N)
+        # The rate case did not drive mtm_control past its bound (2 kHz + 20 %).
+        t0, t1 = windows["rate"]
+        n_rate = sum(1 for t, _ in F if t0 + 0.2 <= t <= t1 - 0.1)
+        rate_hz = n_rate / (t1 - t0 - 0.3)
+        report.append(f"rate case: mtm_control commands {rate_hz:.0f}/s")
+        self.assertLess(rate_hz, 2400, "mtm_control was driven past max_input_rate_hz")
+        # Contacts flow afterwards.
+        last = [float(c["t_rx_s"]) for c in contact if t_end - 1.0 <= float(c["t_rx_s"]) <= t_end]
+        gaps = [b - a for a, b in zip(last, last[1:])]
+        self.assertTrue(last and max(gaps, default=1.0) < 0.1, f"contacts stopped after the cases ({len(last)} rows)")
+        # Memory: no growth beyond the bound.
+        for name, kB in rss_before.items():
+            report.append(f"RSS {name:10s} before {kB} kB, after one pass {rss_pass1.get(name)} kB, "
+                          f"after the second huge+nan {rss_after.get(name)} kB")
+        print("\n".join(report))
+        for name, kB in rss_before.items():
+            self.assertLessEqual(rss_after[name] - rss_pass1[name], LEAK_BOUND_KB,
+                                 f"{name} grew {rss_after[name] - rss_pass1[name]} kB on a second pass")
+            self.assertLessEqual(rss_after[name] - kB, RSS_BOUND_KB, f"{name} grew {rss_after[name] - kB} kB")
+        self.assertFalse(missing, "not counted: " + ", ".join(missing) + "\n" + "\n".join(report))
+
+
+if __name__ == "__main__":
+    CONTAINER, MONITOR, HOSTILE = sys.argv.pop(1), sys.argv.pop(1), sys.argv.pop(1)
+    unittest.main(verbosity=2)

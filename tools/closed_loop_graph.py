@@ -3,7 +3,8 @@
 
 usage: closed_loop_graph.py [--scene FILE] [--strategy NAME] [--backend fastdds|cyclonedds|mixed] [--view PORT]
                             [--composed] [--sensed [--sensor camera|none]] [--domain N] [--radius M]
-                            [--scenario FILE] [--monitor PROGRAM] [--processes a,b,..] [--out FILE]
+                            [--scenario FILE] [--monitor PROGRAM] [--processes a,b,..] [--qos T=P,..]
+                            [--input-deadline S] [--out FILE]
 
 --backend mixed (default) puts mtm_sim, psm_sim and collision on Fast DDS and mtm_control and
 teleop on Cyclone DDS; --composed runs every component in one process (one participant). --sensed: the collision mesh comes from a simulated depth
@@ -60,7 +61,7 @@ COMPONENTS = {
           B: [2, 2, 2]
           max_force: 8
           max_force_rate: 2000
-"""),
+{control_extra}"""),
     "teleop": ("/PSM1/servo_cp", """\
       - type: palpate::Teleop
         name: teleop
@@ -139,12 +140,14 @@ MIXED = {"mtm": "fastdds", "control": "cyclonedds", "teleop": "cyclonedds", "psm
 
 
 def graph(scene, strategy, backend, composed, domain, radius, sensed=False, sensor="camera", view_port=None,
-          scenario="config/scenarios/closed_loop_probe.yaml", monitor=None, processes=None, qos=None):
+          scenario="config/scenarios/closed_loop_probe.yaml", monitor=None, processes=None, qos=None,
+          input_deadline_s=None):
     vendors = {"mixed": ", mixing both vendors", "fastdds": " on Fast DDS",
                "cyclonedds": " on Cyclone DDS"}[backend]
     out = HEADER.format(layout="all components in one process" if composed else "one component per process",
                         vendors=vendors, domain=domain)
-    fill = dict(scene="''" if sensed else scene, strategy=strategy, radius=radius, scenario=scenario)
+    fill = dict(scene="''" if sensed else scene, strategy=strategy, radius=radius, scenario=scenario,
+                control_extra="" if input_deadline_s is None else f"          input_deadline_s: {input_deadline_s}\n")
     blocks = {}  # process name -> its text, in graph order
     if sensed:
         if sensor == "camera":
@@ -205,11 +208,14 @@ def main():
     ap.add_argument("--processes", default=None, metavar="a,b,..", help="only these processes of the graph")
     ap.add_argument("--qos", default=None, metavar="TOPIC=PROFILE,..",
                     help="QoS profile overrides for every process (e.g. the loop topics reliable, to compare)")
+    ap.add_argument("--input-deadline", type=float, default=None, metavar="S",
+                    help="mtm_control's input_deadline_s (contacts older than this fade out; default 0.02): "
+                         "a graph across hosts with a slower network needs more")
     ap.add_argument("--out", default="-")
     a = ap.parse_args()
     text = graph(a.scene, a.strategy, a.backend, a.composed, a.domain, a.radius, a.sensed, a.sensor, a.view,
                  a.scenario, a.monitor, a.processes.split(",") if a.processes else None,
-                 dict(kv.split("=", 1) for kv in a.qos.split(",")) if a.qos else None)
+                 dict(kv.split("=", 1) for kv in a.qos.split(",")) if a.qos else None, a.input_deadline)
     if a.out == "-":
         sys.stdout.write(text)
     else:

@@ -5,7 +5,8 @@ reordering) on their links. Nothing touches the machine's own interfaces: every 
 and program lives in the namespaces, which are deleted at the end.
 
 usage: hosts.py --container PATH --monitor PATH [--netem PATH] [--layout three|one]
-                [--scenario FILE] [--duration S] [--cases a,b,..] [--domain N] [--json FILE]
+                [--scenario FILE] [--cases a,b,..] [--presses N] [--loop-qos loop|reliable]
+                [--input-deadline S] [--domain N] [--json FILE]
 
 Hosts (--layout three, a dVRK's deployment):
   console  mtm_sim + mtm_control + teleop (Fast DDS, Cyclone DDS, Cyclone DDS)
@@ -20,14 +21,17 @@ forwards it like a switch; a route for 224.0.0.0/4 on eth0 gives it a way out (a
 no default route). Multicast rather than configured peers: that is what a dVRK lab's flat
 subnet gives both vendors with no per-host configuration, and what a ROS 2 user would have.
 
-Impairments (per host, on its link; a case applies to every host at once):
-  loss      nftables in each host's namespace drops N % of the frames arriving on eth0 at
-            random (`numgen random mod 100 < N`), before reassembly (priority -450): a
-            fragmented datagram is lost if any of its frames is, as on a wire.
-  delay     iptables NFQUEUE on each host's outgoing UDP hands packets to palpate_netem
-  dup       (tests/network/palpate_netem.cpp), which holds them D ± J ms, sends P % twice, or
-  reorder   holds P % X ms more; this kernel has no netem qdisc and no nftables queue/dup.
-A one-way delay D per link gives the loop (console → patient → console) 2D more round trip.
+Impairments (on what each host receives from the others; a case applies to every host):
+  loss      nftables in each host's namespace drops N % of the frames arriving on eth0 from
+            another host at random (`numgen random mod 100 < N`), before reassembly (priority
+            -450): a fragmented datagram is lost if any of its frames is, as on a wire.
+  delay     an iptables NFQUEUE rule (mangle PREROUTING) hands each host's incoming UDP from
+  dup       the others to palpate_netem (tests/network/palpate_netem.cpp, SCHED_FIFO), which
+  reorder   holds it D ± J ms, delivers P % twice, or holds P % X ms more; this kernel has no
+            netem qdisc and no nftables queue/dup statements.
+Only what crosses hosts is impaired: a host's own multicast, looped back to its own readers,
+carries its own source address and is left alone. A one-way delay D per link gives the loop
+(console → patient → console) 2D more round trip.
 
 Cases (--cases; each on one press of config/scenarios/press_and_hold.yaml, the press after it
 clean, to see the loop recover): loss1, loss5, loss20, delay2 (2 ± 1 ms), delay10 (10 ± 3 ms),
@@ -55,6 +59,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 HOSTS = ("console", "patient", "monitor")
 PROCESSES = {"console": "mtm,control,teleop", "patient": "psm,collision,camera,perception", "monitor": "view"}
 NETEM_MARK = 7
+# The loop's topics that cross between console and patient side.
+LOOP_TOPICS = ("/PSM1/servo_cp", "/PSM1/measured_cp", "/palpate/contact")
 HOLD_FROM_S, HOLD_TO_S = 1.5, 6.5   # the hold, from the handle's halfway crossing (Presses)
 CASES = {
     "loss1": {"loss_pct": 1}, "loss5": {"loss_pct": 5}, "loss20": {"loss_pct": 20},
@@ -114,7 +120,8 @@ class Hosts:
             if loss_pct:
                 rules = ("table ip palpate_impair {\n  chain wire_in {\n"
                          "    type filter hook prerouting priority -450;\n"
-                         '    iifname "eth0" numgen random mod 100 < %d drop\n  }\n}\n' % int(loss_pct))
+                         '    iifname "eth0" ip saddr != %s numgen random mod 100 < %d drop\n  }\n}\n'
+                         % (self.ip[h], int(loss_pct)))
                 subprocess.run(["ip", "netns", "exec", ns, "nft", "-f", "-"], input=rules, text=True, check=True,
                                capture_output=True)
             if delay_ms or duplicate_pct or reorder_pct:
@@ -128,8 +135,9 @@ class Hosts:
                 if "ready" not in line:
                     raise RuntimeError("palpate_netem on %s: %s%s" % (h, line, p.stderr.read()))
                 self.netem[h] = p
-                sh(*self.cmd(h, ["iptables", "-A", "OUTPUT", "-o", "eth0", "-p", "udp", "-m", "mark", "!", "--mark",
-                                 str(NETEM_MARK), "-j", "NFQUEUE", "--queue-num", "0", "--queue-bypass"]))
+                sh(*self.cmd(h, ["iptables", "-t", "mangle", "-A", "PREROUTING", "-i", "eth0", "!", "-s", self.ip[h],
+                                 "-p", "udp", "-m", "mark", "!", "--mark", str(NETEM_MARK), "-j", "NFQUEUE",
+                                 "--queue-num", "0", "--queue-bypass"]))
 
     def clear(self):
         """Removes every impairment: the rules first, then the delayers (which let go of what
@@ -139,7 +147,7 @@ class Hosts:
             ns = self.ns[h]
             subprocess.run(["ip", "netns", "exec", ns, "nft", "delete", "table", "ip", "palpate_impair"],
                            capture_output=True)
-            subprocess.run(["ip", "netns", "exec", ns, "iptables", "-F", "OUTPUT"], capture_output=True)
+            subprocess.run(["ip", "netns", "exec", ns, "iptables", "-t", "mangle", "-F", "PREROUTING"], capture_output=True)
         for h, p in self.netem.items():
             p.send_signal(signal.SIGINT)
             out, _ = p.communicate(timeout=10)
@@ -169,7 +177,8 @@ class Deployment:
     console host recording into <tmp>/observer."""
 
     def __init__(self, hosts, container, monitor, domain, tmp, layout="three",
-                 scenario="config/scenarios/press_and_hold.yaml", view_port=8765, observe_s=600):
+                 scenario="config/scenarios/press_and_hold.yaml", view_port=8765, observe_s=600, qos=None,
+                 input_deadline_s=None):
         self.hosts, self.domain, self.tmp, self.procs = hosts, domain, tmp, []
         self.env = dict(os.environ, PALPATE_DOMAIN_ID=str(domain), PALPATE_TRANSPORT="network")
         self.obs_dir = os.path.join(tmp, "observer")
@@ -179,7 +188,9 @@ class Deployment:
             graph = os.path.join(tmp, host + ".yaml")
             subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "tools", "closed_loop_graph.py"), "--sensed",
                             "--domain", str(domain), "--scenario", scenario, "--view", str(view_port),
-                            "--processes", names, "--out", graph], check=True)
+                            "--processes", names, "--out", graph]
+                           + (["--qos", ",".join("%s=%s" % kv for kv in qos.items())] if qos else [])
+                           + (["--input-deadline", str(input_deadline_s)] if input_deadline_s else []), check=True)
             self.start(host, [os.path.join(ROOT, "bringup", "launch"), graph, "--container", container], host + ".log")
         self.start("console", [monitor, "--out", self.obs_dir, "--quiet", "--duration", str(observe_s)],
                    "observer.log")
@@ -298,7 +309,7 @@ def run_cases(hosts, dep, netem, cases, log=print, press_timeout_s=40):
     rest before it, removed when it ends), the next press clean. Returns [{case, span, after,
     netem}] with the reference first as case 'clean'; spans are (start, end) receive times, for
     press_figures once the observer has flushed its rows (after Deployment.stop)."""
-    p = Presses(os.path.join(dep.obs_dir, "wrench.csv"))
+    p = Presses(os.path.join(dep.obs_dir, "handle.csv"))
     if not p.wait(lambda s: s.ended >= 1, 90):
         raise RuntimeError("no first press within 90 s\n" + dep.log("console.log") + dep.log("patient.log"))
     out = [{"case": "clean", "span": p.spans[0]}]
@@ -339,6 +350,11 @@ def main():
     ap.add_argument("--scenario", default="config/scenarios/press_and_hold.yaml")
     ap.add_argument("--cases", default="", help="impairment cases, comma-separated: " + ", ".join(CASES))
     ap.add_argument("--presses", type=int, default=3, help="without --cases: clean presses to measure")
+    ap.add_argument("--loop-qos", default="loop", choices=["loop", "reliable"],
+                    help="the loop topics that cross hosts: the shipped best-effort newest-sample 'loop' "
+                         "profile, or reliable (keep last 1) on both ends, to compare")
+    ap.add_argument("--input-deadline", type=float, default=None, metavar="S",
+                    help="mtm_control's input_deadline_s (default 0.02: a 10 ms link fades the force out)")
     ap.add_argument("--domain", type=int, default=220)
     ap.add_argument("--json", default=None)
     a = ap.parse_args()
@@ -350,13 +366,15 @@ def main():
     hosts = Hosts().up()
     dep = None
     try:
-        dep = Deployment(hosts, a.container, a.monitor, a.domain, tmp, a.layout, a.scenario)
+        qos = {t: "command_reliable" for t in LOOP_TOPICS} if a.loop_qos == "reliable" else None
+        dep = Deployment(hosts, a.container, a.monitor, a.domain, tmp, a.layout, a.scenario, qos=qos,
+                         input_deadline_s=a.input_deadline)
         if cases:
             runs = run_cases(hosts, dep, a.netem, cases)
             dep.stop()
             results = case_figures(dep.obs_dir, runs)
         else:
-            p = Presses(os.path.join(dep.obs_dir, "wrench.csv"))
+            p = Presses(os.path.join(dep.obs_dir, "handle.csv"))
             if not p.wait(lambda s: s.ended >= a.presses, 60 + 15 * a.presses):
                 sys.exit("hosts.py: fewer than %d presses\n%s" % (a.presses, dep.log("console.log")))
             dep.stop()

@@ -94,7 +94,7 @@ class CollisionComponent : public Component {
     const double max_rate_hz = params().declare(
         "max_query_rate_hz", 2000, "Hz", 10, 100000,
         "PSM poses queried per second at most (bursts of 20 pass); the excess is skipped and counted");
-    rate_guard_ = std::make_unique<RateGuard>(max_rate_hz, 20);
+    rate_guard_ = std::make_unique<RateGuard>(max_rate_hz, RateGuard::kLoopBurst);
     contact_pub_ = make_publisher<ContactState>("contact", "/palpate/contact", "loop");
     scene_pub_ = make_publisher<Scene>("scene", "/palpate/scene", "scene");
     cv_sub_ = make_subscription<TwistStamped>("psm_cv", "/" + psm_ + "/measured_cv", "loop");

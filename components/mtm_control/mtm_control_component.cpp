@@ -67,7 +67,7 @@ class MtmControl : public Component {
     const double max_rate_hz = params().declare(
         "max_input_rate_hz", 2000, "Hz", 10, 100000,
         "arm states acted on per second at most (bursts of 20 pass); the excess is dropped and counted");
-    rate_guard_ = std::make_unique<RateGuard>(max_rate_hz, 20);
+    rate_guard_ = std::make_unique<RateGuard>(max_rate_hz, RateGuard::kLoopBurst);
     const std::string fixture = params().declare_string("fixture", "none", "virtual fixture in M instead of contacts",
                                                         {"none", "plane"});
     const Eigen::Vector3d p_MoQ_M = params().declare_vector3("plane_point", {0, -0.385, 0}, "m", -2, 2,

@@ -54,7 +54,7 @@ class TeleopComponent : public Component {
     const double max_rate_hz = params().declare(
         "max_input_rate_hz", 2000, "Hz", 10, 100000,
         "MTM poses acted on per second at most (bursts of 20 pass); the excess is dropped and counted");
-    rate_guard_ = std::make_unique<RateGuard>(max_rate_hz, 20);
+    rate_guard_ = std::make_unique<RateGuard>(max_rate_hz, RateGuard::kLoopBurst);
     teleop_ = std::make_unique<teleop::Teleop>(p);
     if (!context().state_dir.empty()) {
       anchor_path_ = context().state_dir + "/" + context().name + ".anchor";

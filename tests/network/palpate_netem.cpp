@@ -1,20 +1,26 @@
-// palpate_netem: delay, jitter, duplication and reordering of a host's outgoing IPv4 packets,
+// palpate_netem: delay, jitter, duplication and reordering of a host's incoming IPv4 packets,
 // in user space, for the impaired-network tests (tools/hosts.py). These machines' kernel has no
 // netem qdisc ("Specified qdisc kind is unknown"), nor nftables' queue or dup statements; an
 // iptables NFQUEUE rule does work, so packets are handed to this program, held, and given back
 // (NF_ACCEPT) when their time comes. Loss needs no program: nftables drops at random.
 //
 // usage: palpate_netem --queue N [--delay-ms D] [--jitter-ms J] [--duplicate-pct P]
-//                      [--reorder-pct P] [--reorder-ms X] [--seed S] [--mark M]
+//                      [--reorder-pct P] [--reorder-ms X] [--seed S] [--mark M] [--rt-priority P]
 //
 //   delay      each packet is held D ± J ms (uniform in [D−J, D+J], never below 0). As with
 //              netem, a jitter larger than the packets' spacing reorders them.
-//   duplicate  P % of the UDP datagrams are sent a second time, right after the original is let go, from
-//              a socket marked M (the iptables rule must skip that mark, or the copy is queued
-//              again). The copy leaves from another source port: DDS readers do not look at it.
+//   duplicate  P % of the unfragmented UDP datagrams are delivered a second time, right after
+//              the original is let go: sent again to their destination (this host, or a
+//              multicast group with TTL 0, so only this host's members get it) from a socket
+//              marked M, which the iptables rule must skip. The copy comes from another source
+//              port: DDS readers do not look at it.
 //   reorder    P % of the packets are held X ms more, so that the ones after them overtake.
+//   rt-priority  SCHED_FIFO priority of this program (default 30; 0: none) and mlockall: it
+//              stands for the network, so the loop's processes must not delay the packets it
+//              holds (at normal priority on 2 cores its own scheduling added tens of ms).
 //
-// Runs in the namespace whose iptables rule feeds queue N (`ip netns exec NS palpate_netem …`).
+// Runs in the namespace whose iptables rule feeds queue N (`ip netns exec NS palpate_netem …`),
+// a PREROUTING rule on the link's incoming side (tools/hosts.py).
 // On SIGINT/SIGTERM every held packet is released at once (a packet whose verdict never comes
 // is dropped when the queue closes), and the counts are printed as one JSON line on stdout.
 // The libc socket headers first: linux/netfilter.h would define in_addr & co. itself.
@@ -25,6 +31,8 @@
 #include <libnetfilter_queue/libnetfilter_queue.h>
 #include <linux/netfilter.h>
 #include <poll.h>
+#include <sched.h>
+#include <sys/mman.h>
 #include <sys/socket.h>
 #include <time.h>
 #include <unistd.h>
@@ -58,6 +66,7 @@ struct Options {
   double delay_ms = 0, jitter_ms = 0, duplicate_pct = 0, reorder_pct = 0, reorder_ms = 2;
   unsigned seed = 1;
   unsigned mark = 7;
+  int rt_priority = 30;
 };
 
 struct Held {
@@ -84,6 +93,7 @@ void send_copy(State& s, const unsigned char* pkt, int len) {
   const auto* ip = reinterpret_cast<const iphdr*>(pkt);
   const int ihl = ip->ihl * 4;
   if (ip->protocol != IPPROTO_UDP || len < ihl + int(sizeof(udphdr))) return;
+  if (ntohs(ip->frag_off) & (IP_MF | IP_OFFMASK)) return;  // a fragment: no whole datagram to copy
   const auto* udp = reinterpret_cast<const udphdr*>(pkt + ihl);
   sockaddr_in to{};
   to.sin_family = AF_INET;
@@ -151,6 +161,7 @@ bool parse(int argc, char** argv, Options& o) {
     else if (a == "--reorder-ms") o.reorder_ms = x;
     else if (a == "--seed") o.seed = unsigned(x);
     else if (a == "--mark") o.mark = unsigned(x);
+    else if (a == "--rt-priority") o.rt_priority = int(x);
     else {
       std::fprintf(stderr, "palpate_netem: unknown option %s\n", a.c_str());
       return false;
@@ -174,10 +185,17 @@ int main(int argc, char** argv) {
   if (!parse(argc, argv, s.opt)) {
     std::fprintf(stderr,
                  "usage: palpate_netem --queue N [--delay-ms D] [--jitter-ms J] [--duplicate-pct P] "
-                 "[--reorder-pct P] [--reorder-ms X] [--seed S] [--mark M]\n");
+                 "[--reorder-pct P] [--reorder-ms X] [--seed S] [--mark M] [--rt-priority P]\n");
     return 2;
   }
   s.rng.seed(s.opt.seed);
+  if (s.opt.rt_priority > 0) {
+    sched_param sp{};
+    sp.sched_priority = std::min(s.opt.rt_priority, 99);
+    if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0 || mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+      std::fprintf(stderr, "palpate_netem: SCHED_FIFO/mlockall refused (%s): packet times will carry this "
+                           "program's scheduling delays\n", std::strerror(errno));
+  }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 
@@ -198,7 +216,9 @@ int main(int argc, char** argv) {
   nfq_set_queue_maxlen(s.qh, 8192);
   if (s.opt.duplicate_pct > 0) {
     s.dup_fd = socket(AF_INET, SOCK_DGRAM, 0);
-    if (s.dup_fd < 0 || setsockopt(s.dup_fd, SOL_SOCKET, SO_MARK, &s.opt.mark, sizeof s.opt.mark) != 0) {
+    const unsigned char ttl = 0;  // a multicast copy reaches this host's members only
+    if (s.dup_fd < 0 || setsockopt(s.dup_fd, SOL_SOCKET, SO_MARK, &s.opt.mark, sizeof s.opt.mark) != 0 ||
+        setsockopt(s.dup_fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl) != 0) {
       std::perror("palpate_netem: duplicate socket (SO_MARK)");
       return 1;
     }

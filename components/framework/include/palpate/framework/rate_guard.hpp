@@ -15,6 +15,12 @@ namespace palpate {
 
 class RateGuard {
  public:
+  /// The burst the loop components allow: 100 samples, 0.1 s of the 1 kHz loop. A sim or a
+  /// vendor catching up after a stall hands over tens of fresh samples back to back (at 20,
+  /// the closed loop across three hosts lost 1-40 good samples a second, clean); a stall
+  /// longer than this is a fault the stale-input fade and BacklogFilter handle.
+  static constexpr double kLoopBurst = 100;
+
   RateGuard(double rate_hz, double burst) : rate_per_ns_(rate_hz * 1e-9), burst_(burst), tokens_(burst) {}
 
   /// True: act on the sample received at `reception_ns` (monotonic); false: over the rate,

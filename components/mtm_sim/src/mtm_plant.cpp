@@ -23,6 +23,13 @@ MtmPlantParams MtmPlantParams::defaults(int dof) {
     p.viscous.head(3) << 0.05, 0.08, 0.05;
     p.coulomb.head(3) << 0.03, 0.05, 0.03;
   }
+  // Coulomb friction's tanh 2 mrad/s wide: below its breakaway torque friction holds a real
+  // arm, and a smooth model only comes near that if its width is small. At 0.02 rad/s the
+  // shipped identified compensation's residual (up to 0.05 N·m on joint 2, the wrist spring and
+  // cable terms no gravity model has) let the arm left alone sag away at 25 mm/s; at 2 mrad/s it
+  // creeps 0.6 mm/s (test LeftAloneUnderTheShippedCompensationItStaysPut). The slope f_c/ε,
+  // 25 N·m·s/rad on joint 2, keeps h·λ well inside RK4's interval with the armature.
+  p.coulomb_velocity = 0.002;
   p.cable_cubic = Eigen::VectorXd::Zero(dof);
   if (dof >= 4) p.cable_cubic.head(4) << 0.02, 0.08, 0.05, 0.01;
   return p;

@@ -1,4 +1,5 @@
 #include <palpate/base/data_path.hpp>
+#include <palpate/gravity_id/gravity_id.hpp>
 #include <palpate/sim/mtm_plant.hpp>
 
 #include "alloc_counter.hpp"
@@ -310,6 +311,41 @@ TEST(MtmPlant, LeftAloneUnderIdentifiedCompensationItStaysPut) {
   std::printf("handle drift %.3f mm/s, peak speed %.3f mm/s\n", 1e3 * drift, 1e3 * worst_speed);
   EXPECT_LT(drift, 1e-3);
   EXPECT_LT(worst_speed, 1e-3);
+}
+
+TEST(MtmPlant, LeftAloneUnderTheShippedCompensationItStaysPut) {
+  // What mtm_sim and mtm_control do in the graphs when the operator lets go: the arm at
+  // q_start = [0, 0, 0.2, 0, 0, 0, 0], compensated by the shipped config/mtm_gravity.yaml (an
+  // identification with held-out error up to 0.05 N·m on joint 2: the plant's wrist spring and
+  // cable residuals are not in a gravity model). Coulomb friction below its breakaway torque
+  // holds a real arm; with the tanh 0.02 rad/s wide the arm sagged away (25 mm/s over 9 s,
+  // speeding up; in the real-time graph 5–10 mm/s was seen).
+  const robot::Model model = mtm();
+  sim::MtmPlantParams params = sim::MtmPlantParams::defaults(7);
+  params.step_s = kStep_s;
+  sim::MtmPlant plant(model, params);
+  const VectorXd pi = gravity_id::read_parameters(palpate::data_dir() + "/config/mtm_gravity.yaml", model);
+  robot::Data data(model);
+  VectorXd q = VectorXd::Zero(7);
+  q(2) = 0.2;
+  plant.reset(q, VectorXd::Zero(7));
+  Eigen::Vector3d p_settled = Eigen::Vector3d::Zero();
+  double worst_speed = 0;
+  const double settle_s = 1.0, end_s = 10.0;
+  for (int k = 0; k * kHold_s < end_s; ++k) {
+    robot::gravity_regressor(model, data, plant.q());
+    plant.advance(data.Y * pi, Eigen::Vector3d::Zero(), kHold_s);
+    ASSERT_TRUE(plant.q().allFinite());
+    if (plant.time_s() >= settle_s) {
+      if (p_settled.isZero()) p_settled = plant.handle_pose().translation();
+      worst_speed = std::max(worst_speed, plant.handle_velocity().norm());
+    }
+  }
+  const double drift = (plant.handle_pose().translation() - p_settled).norm() / (end_s - settle_s);
+  std::printf("shipped compensation: handle drift %.3f mm/s, peak speed %.3f mm/s after %.0f s\n", 1e3 * drift,
+              1e3 * worst_speed, settle_s);
+  EXPECT_EQ(plant.diverged_steps(), 0u);
+  EXPECT_LT(drift, 1e-3);
 }
 
 TEST(OperatorHand, ScenarioFileAndPath) {

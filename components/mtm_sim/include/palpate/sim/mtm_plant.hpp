@@ -34,7 +34,7 @@ struct MtmPlantParams {
   Eigen::VectorXd armature;         ///< kg·m², per joint: reflected rotor inertia J_r N², on M's diagonal
   Eigen::VectorXd viscous;          ///< N·m·s/rad, per joint
   Eigen::VectorXd coulomb;          ///< N·m, per joint
-  double coulomb_velocity = 0.02;   ///< rad/s, width of the tanh
+  double coulomb_velocity = 0.02;   ///< rad/s, width of the tanh (defaults(): 0.002)
   bool unmodeled_effects = true;    ///< spring and cable residuals on/off
   double wrist_spring = 0.03;       ///< N·m/rad on joint 5 (wrist pitch)
   double wrist_spring_rest = 0.0;   ///< rad

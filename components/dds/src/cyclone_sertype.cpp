@@ -1,5 +1,7 @@
 #include "cyclone_sertype.hpp"
 
+#include <palpate/dds/participant.hpp>
+
 // q_radmin.h describes the receive buffers (nn_rdata fragment chains) from_ser walks.
 #include <dds/ddsi/q_radmin.h>
 
@@ -129,7 +131,12 @@ bool sd_untyped_to_sample(const ddsi_sertype*, const ddsi_serdata*, void*, void*
   return true;
 }
 
-void sd_free(ddsi_serdata* d) { std::free(reinterpret_cast<CycloneSerdata*>(d)); }
+void sd_free(ddsi_serdata* d) {
+  const bool huge = reinterpret_cast<CycloneSerdata*>(d)->size > (1u << 20);
+  std::free(reinterpret_cast<CycloneSerdata*>(d));
+  // A hostile 8–24 MB sample's copy, freed into a heap that keeps freed blocks.
+  if (huge) palpate::dds::detail::release_freed_memory_soon();
+}
 
 size_t sd_print(const ddsi_sertype* type, const ddsi_serdata* d, char* buf, size_t size) {
   return static_cast<size_t>(std::snprintf(buf, size, "%s (%u bytes)", type_of(type).dds_name,

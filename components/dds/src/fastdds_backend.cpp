@@ -14,12 +14,26 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TopicDataType.hpp>
+#include <fastdds/rtps/network/SenderResource.h>
+#include <fastdds/rtps/transport/ChainingTransport.h>
+#include <fastdds/rtps/transport/ChainingTransportDescriptor.h>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <palpate/dds/fastdds_qos.hpp>
 
+#include <malloc.h>
+
+#include <atomic>
+#include <chrono>
+#include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <limits>
+#include <array>
+#include <cstring>
 #include <map>
 #include <set>
 #include <mutex>
+#include <thread>
 #include <vector>
 
 namespace palpate::dds::detail {
@@ -77,6 +91,133 @@ double from_duration(const frtps::Duration_t& d) {
   if (d == frtps::c_TimeInfinite) return 0;
   return d.seconds + d.nanosec * 1e-9;
 }
+
+// ---- Receive guard: a sample larger than every local reader of its topic takes is refused
+// before Fast DDS reassembles it. Fast DDS 2.9 reserves a payload of the declared sample size
+// at a DATA_FRAG's first fragment, and what it reserved outlives the sample (see
+// FastReader); the guard sees each UDP datagram first (a ChainingTransport over UDPv4), and
+// makes a DATA_FRAG of such a sample a PAD submessage, which every receiver skips.
+
+/// Smallest declared sample size the guard asks about; below it nothing is refused (palpate's
+/// smallest input bound, kLoopSampleMaxBytes, is 256 KiB).
+constexpr uint32_t kGuardFloorBytes = 64 * 1024;
+
+/// The participant's verdict on a fragment of a large sample (true: refuse it). Cleared, under
+/// `mutex`, before the participant goes.
+struct FragmentJudge {
+  std::mutex mutex;
+  std::function<bool(const uint8_t* writer_guid16, int64_t sn, uint32_t sample_size)> judge;
+};
+
+class GuardTransport : public eprosima::fastdds::rtps::ChainingTransport {
+ public:
+  GuardTransport(const eprosima::fastdds::rtps::ChainingTransportDescriptor& d, std::shared_ptr<FragmentJudge> j)
+      : ChainingTransport(d), low_descriptor_(d.low_level_descriptor), judge_(std::move(j)) {}
+
+  eprosima::fastdds::rtps::TransportDescriptorInterface* get_configuration() override {
+    return low_descriptor_.get();
+  }
+
+  bool send(frtps::rtps::SenderResource* low, const frtps::rtps::octet* buffer, uint32_t size,
+            frtps::rtps::LocatorsIterator* begin, frtps::rtps::LocatorsIterator* end,
+            const std::chrono::steady_clock::time_point& timeout) override {
+    return low->send(buffer, size, begin, end, timeout);
+  }
+
+  void receive(eprosima::fastdds::rtps::TransportReceiverInterface* next, const frtps::rtps::octet* buffer,
+               uint32_t size, const frtps::rtps::Locator_t& local, const frtps::rtps::Locator_t& remote) override {
+    next->OnDataReceived(filter(buffer, size), size, local, remote);
+  }
+
+ private:
+  static uint32_t rd16(const uint8_t* p, bool le) {
+    return le ? (p[0] | p[1] << 8) : (p[0] << 8 | p[1]);
+  }
+  static uint32_t rd32(const uint8_t* p, bool le) {
+    return le ? (p[0] | p[1] << 8 | p[2] << 16 | static_cast<uint32_t>(p[3]) << 24)
+              : (static_cast<uint32_t>(p[0]) << 24 | p[1] << 16 | p[2] << 8 | p[3]);
+  }
+
+  /// The datagram as Fast DDS should see it: itself, or a copy with refused DATA_FRAGs PADded.
+  const uint8_t* filter(const uint8_t* buf, uint32_t size) {
+    constexpr uint8_t kPad = 0x01, kInfoTs = 0x09, kInfoSrc = 0x0c, kDataFrag = 0x16;
+    if (size < 20 || std::memcmp(buf, "RTPS", 4) != 0) return buf;
+    uint8_t guid[16];
+    std::memcpy(guid, buf + 8, 12);  // the header's GUID prefix, until an INFO_SRC
+    thread_local std::vector<uint8_t> copy;  // grows once, to the largest datagram
+    uint8_t* out = nullptr;
+    uint32_t off = 20;
+    while (off + 4 <= size) {
+      const uint8_t id = buf[off];
+      const bool le = buf[off + 1] & 1;
+      const uint32_t len = rd16(buf + off + 2, le);
+      const uint32_t body = off + 4;
+      const uint32_t end = (len == 0 && id != kPad && id != kInfoTs) ? size : body + len;
+      if (end > size) break;
+      if (id == kInfoSrc && body + 20 <= end) {
+        std::memcpy(guid, buf + body + 8, 12);
+      } else if (id == kDataFrag && body + 32 <= end) {
+        // extraFlags, octetsToInlineQos, readerId, writerId (+8), writerSN (+12), fragment
+        // start, count, size, sampleSize (+28).
+        const uint32_t sample = rd32(buf + body + 28, le);
+        if (sample > kGuardFloorBytes) {
+          std::memcpy(guid + 12, buf + body + 8, 4);
+          const int64_t sn = static_cast<int64_t>(static_cast<int32_t>(rd32(buf + body + 12, le))) << 32 |
+                             rd32(buf + body + 16, le);
+          if (refuse(guid, sn, sample)) {
+            if (!out) {
+              copy.assign(buf, buf + size);
+              out = copy.data();
+            }
+            out[off] = kPad;
+          }
+        }
+      }
+      if (end >= size) break;
+      off = end;
+    }
+    return out ? out : buf;
+  }
+
+  /// One verdict per sample and receive thread: the fragments of one sample come in a row.
+  bool refuse(const uint8_t* guid, int64_t sn, uint32_t sample) {
+    thread_local const GuardTransport* last_guard = nullptr;
+    thread_local uint8_t last_guid[16];
+    thread_local int64_t last_sn = 0;
+    thread_local bool last_refused = false;
+    thread_local int64_t last_asked_ns = 0;
+    const int64_t now = steady_ns();
+    // A sample that is let through is asked about again every 100 ms while it arrives, so a
+    // renewal waits for its last fragment (FastParticipant::judge_fragment).
+    if (last_guard == this && last_sn == sn && std::memcmp(last_guid, guid, 16) == 0 &&
+        (last_refused || now - last_asked_ns < 100'000'000))
+      return last_refused;
+    bool refused = false;
+    {
+      std::lock_guard<std::mutex> lock(judge_->mutex);
+      if (judge_->judge) refused = judge_->judge(guid, sn, sample);
+    }
+    last_guard = this;
+    std::memcpy(last_guid, guid, 16);
+    last_sn = sn;
+    last_refused = refused;
+    last_asked_ns = now;
+    return refused;
+  }
+
+  std::shared_ptr<eprosima::fastdds::rtps::TransportDescriptorInterface> low_descriptor_;
+  std::shared_ptr<FragmentJudge> judge_;
+};
+
+struct GuardDescriptor : eprosima::fastdds::rtps::ChainingTransportDescriptor {
+  GuardDescriptor(std::shared_ptr<eprosima::fastdds::rtps::TransportDescriptorInterface> low,
+                  std::shared_ptr<FragmentJudge> j)
+      : ChainingTransportDescriptor(std::move(low)), judge(std::move(j)) {}
+  eprosima::fastdds::rtps::TransportInterface* create_transport() const override {
+    return new GuardTransport(*this, judge);
+  }
+  std::shared_ptr<FragmentJudge> judge;
+};
 
 template <class Q>
 void apply_common(const QosProfile& p, Q& q) {
@@ -163,11 +304,29 @@ class FastReader : public ReaderImpl, public fdds::DataReaderListener {
       sink->deliver(raw.bytes.data(), raw.bytes.size(), si);
       // One huge sample (a hostile 8 MB JointState) must not leave this copy that large for
       // good; below the threshold the capacity is kept, so loop samples never allocate here.
-      if (raw.bytes.capacity() > kKeptCopyBytes) std::vector<uint8_t>().swap(raw.bytes);
+      if (raw.bytes.capacity() > kKeptCopyBytes) {
+        std::vector<uint8_t>().swap(raw.bytes);
+        release_freed_memory_soon();
+        uint8_t g[16];
+        const auto& wg = info.sample_identity.writer_guid();
+        std::memcpy(g, wg.guidPrefix.value, 12);
+        std::memcpy(g + 12, wg.entityId.value, 4);
+        if (renew) renew(this, si.reception_steady_ns + kRenewAfterBigNs, g, info.sample_identity.sequence_number().to64long());
+      }
     }
   }
+  // Fast DDS 2.9 keeps what a huge sample made it allocate: each entry of a reader's payload
+  // pool stays as large as the largest sample it held (PREALLOCATED_WITH_REALLOC), and a
+  // StatelessReader drops a departed writer's half-reassembled sample without releasing it
+  // (matched_writer_remove forgets RemoteWriterInfo_t::fragmented_change). Only deleting the
+  // reader frees them, so the vendor reader is renewed (FastParticipant::renew)
+  // kRenewAfterBigNs after the last fragment (GuardTransport) or delivery of a sample over
+  // kKeptCopyBytes that it took.
+  static constexpr int64_t kRenewAfterBigNs = 1'000'000'000;
   EndpointStatus status() const override {
     EndpointStatus st;
+    std::lock_guard<std::mutex> lock(reader_mutex);
+    if (!reader) return st;
     fdds::SubscriptionMatchedStatus m;
     if (reader->get_subscription_matched_status(m) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
       st.matched = m.current_count;
@@ -186,14 +345,36 @@ class FastReader : public ReaderImpl, public fdds::DataReaderListener {
   }
   RawSample raw;
   SampleSink* sink = nullptr;
+  mutable std::mutex reader_mutex;  ///< guards `reader` against a renewal, for status()
   fdds::DataReader* reader = nullptr;
+  /// Asks the participant to renew this reader at `due_ns` or later; for a large sample
+  /// (writer GUID, sequence number), once: the sample a transient-local reader gets again
+  /// after its renewal does not ask again.
+  std::function<void(FastReader*, int64_t due_ns, const uint8_t* guid16, int64_t sn)> renew;
+  struct SampleMark {
+    int64_t sn = 0;
+    bool renewed = false;  ///< a renewal came after this sample
+  };
+  std::map<std::array<uint8_t, 16>, SampleMark> big_samples;  ///< per writer; renew_mutex_
+  std::map<std::array<uint8_t, 16>, int64_t> refused;         ///< per writer, the last counted; renew_mutex_
   std::function<void()> release;
+  // What a renewal needs.
+  std::string name;
+  std::string type_name;
+  QosProfile profile;
+  uint64_t renewals = 0;
 };
 
 class FastParticipant : public Participant, public fdds::DomainParticipantListener {
  public:
   explicit FastParticipant(const ParticipantOptions& o) : Participant(o) {
-    const fdds::DomainParticipantQos pqos = fastdds_participant_qos(o);
+    fdds::DomainParticipantQos pqos = fastdds_participant_qos(o);
+    judge_->judge = [this](const uint8_t* guid16, int64_t sn, uint32_t size) {
+      return judge_fragment(guid16, sn, size);
+    };
+    for (auto& t : pqos.transport().user_transports)
+      if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(t))
+        t = std::make_shared<GuardDescriptor>(t, judge_);
     participant_ = fdds::DomainParticipantFactory::get_instance()->create_participant(
         o.domain_id, pqos, this, fdds::StatusMask::none());
     if (!participant_) throw DdsError("Fast DDS: cannot create a participant on domain " +
@@ -201,9 +382,20 @@ class FastParticipant : public Participant, public fdds::DomainParticipantListen
     publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
     if (!publisher_ || !subscriber_) throw DdsError("Fast DDS: cannot create publisher/subscriber");
+    renewer_ = std::thread([this] { run_renewals(); });
   }
 
   ~FastParticipant() override {
+    {
+      std::lock_guard<std::mutex> lock(judge_->mutex);
+      judge_->judge = nullptr;
+    }
+    {
+      std::lock_guard<std::mutex> lock(renew_mutex_);
+      stopping_ = true;
+    }
+    renew_cv_.notify_all();
+    renewer_.join();
     participant_->set_listener(nullptr);
     participant_->delete_contained_entities();
     fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
@@ -249,20 +441,53 @@ class FastParticipant : public Participant, public fdds::DomainParticipantListen
     rq.lifespan().duration = to_duration(qos.lifespan_s);
     auto r = std::make_unique<FastReader>();
     r->sink = sink;
-    r->reader = subscriber_->create_datareader(topic, rq, r.get(), fdds::StatusMask::all());
+    r->name = name;
+    r->type_name = type.dds_name;
+    r->profile = qos;
+    FastParticipant* self = this;
+    FastReader* fr = r.get();
+    r->renew = [self](FastReader* which, int64_t due_ns, const uint8_t* guid16, int64_t sn) {
+      self->request_renewal(which, due_ns, guid16, sn);
+    };
+    {
+      // Before the vendor reader exists, so its listener never sees `renew` change; a renewal
+      // asked for before `reader` is set finds no reader and does nothing.
+      std::lock_guard<std::mutex> lock(renew_mutex_);
+      readers_.insert(fr);
+    }
+    {
+      fdds::DataReader* dr = subscriber_->create_datareader(topic, rq, fr, fdds::StatusMask::all());
+      std::lock_guard<std::mutex> rl(fr->reader_mutex);
+      fr->reader = dr;
+    }
     if (!r->reader) {
+      {
+        std::lock_guard<std::mutex> lock(renew_mutex_);
+        readers_.erase(fr);
+        pending_renewals_.erase(fr);
+      }
       release_topic(name);
       throw DdsError("Fast DDS: cannot create a reader on " + ros_topic + " (QoS profile '" +
                      qos.name + "')");
     }
     record_local(EndpointInfo::Kind::reader, name, type.dds_name, r->reader->guid(), qos);
-    FastParticipant* self = this;
-    fdds::DataReader* dr = r->reader;
-    r->release = [self, dr, name]() {
+    r->release = [self, fr, name]() {
+      {
+        std::lock_guard<std::mutex> lock(self->renew_mutex_);
+        self->readers_.erase(fr);
+        self->pending_renewals_.erase(fr);
+      }
       std::lock_guard<std::mutex> lock(self->entities_mutex_);
-      self->forget_local(guid_string(dr->guid()));
-      dr->set_listener(nullptr);
-      self->subscriber_->delete_datareader(dr);
+      fdds::DataReader* dr = fr->reader;
+      {
+        std::lock_guard<std::mutex> rl(fr->reader_mutex);
+        fr->reader = nullptr;
+      }
+      if (dr) {
+        self->forget_local(guid_string(dr->guid()));
+        dr->set_listener(nullptr);
+        self->subscriber_->delete_datareader(dr);
+      }
       self->release_topic(name);
     };
     return std::unique_ptr<ReaderImpl>(new ReaderHandle(std::move(r)));
@@ -307,6 +532,147 @@ class FastParticipant : public Participant, public fdds::DomainParticipantListen
     EndpointStatus status() const override { return r_->status(); }
     std::unique_ptr<FastReader> r_;
   };
+
+  // Renewal of a reader (FastReader): off the vendor's threads (a reader cannot be deleted
+  // from its own listener), on this participant's renewer thread, at `due_ns` or later.
+  void request_renewal(FastReader* r, int64_t due_ns, const uint8_t* guid16, int64_t sn) {
+    {
+      std::lock_guard<std::mutex> lock(renew_mutex_);
+      if (!readers_.count(r)) return;
+      if (guid16 && !note_big_nts(r, guid16, sn)) return;
+      int64_t& due = pending_renewals_[r];
+      due = std::max(due, due_ns);
+    }
+    renew_cv_.notify_all();
+  }
+
+  /// True if a large sample (guid16, sn) should (still) lead to a renewal of r: new, or still
+  /// arriving and not renewed after. renew_mutex_ held.
+  static bool note_big_nts(FastReader* r, const uint8_t* guid16, int64_t sn) {
+    std::array<uint8_t, 16> key;
+    std::memcpy(key.data(), guid16, 16);
+    FastReader::SampleMark& m = r->big_samples[key];
+    if (sn > m.sn) {
+      m.sn = sn;
+      m.renewed = false;
+      return true;
+    }
+    return sn == m.sn && !m.renewed;
+  }
+
+  /// GuardTransport's question, on a receive thread: refuse this fragment of a sample of
+  /// `size` bytes from that writer? Yes if every local reader of its topic takes less (each
+  /// counts the sample once as oversized); else the readers that take it are renewed
+  /// kRenewAfterBigNs after its last fragment if it is over kKeptCopyBytes.
+  bool judge_fragment(const uint8_t* guid16, int64_t sn, uint32_t size) {
+    std::string topic;
+    {
+      std::lock_guard<std::mutex> lock(graph_mutex_);
+      auto it = remote_.find(guid_hex(guid16));
+      if (it == remote_.end()) return false;  // not matched: Fast DDS drops it anyway
+      topic = it->second.dds_topic;
+    }
+    bool any = false, taken = false, renewals = false;
+    const int64_t due_ns = steady_ns() + FastReader::kRenewAfterBigNs;
+    {
+      std::lock_guard<std::mutex> lock(renew_mutex_);
+      for (FastReader* r : readers_) {
+        if (r->name != topic) continue;
+        any = true;
+        if (size > r->sink->max_sample_bytes()) {
+          std::array<uint8_t, 16> key;
+          std::memcpy(key.data(), guid16, 16);
+          auto ins = r->refused.emplace(key, sn);
+          if (ins.second || sn > ins.first->second) {
+            ins.first->second = sn;
+            r->sink->oversized();
+          }
+        } else {
+          taken = true;
+          if (size > FastReader::kKeptCopyBytes && note_big_nts(r, guid16, sn)) {
+            int64_t& due = pending_renewals_[r];
+            due = std::max(due, due_ns);
+            renewals = true;
+          }
+        }
+      }
+    }
+    if (renewals) renew_cv_.notify_all();
+    return any && !taken;
+  }
+
+  void run_renewals() {
+    std::unique_lock<std::mutex> lock(renew_mutex_);
+    for (;;) {
+      if (stopping_) return;
+      if (pending_renewals_.empty()) {
+        renew_cv_.wait(lock);
+        continue;
+      }
+      int64_t first = std::numeric_limits<int64_t>::max();
+      for (const auto& kv : pending_renewals_) first = std::min(first, kv.second);
+      const int64_t now = steady_ns();
+      if (first > now) {
+        renew_cv_.wait_for(lock, std::chrono::nanoseconds(first - now));
+        continue;
+      }
+      std::vector<FastReader*> due;
+      for (auto it = pending_renewals_.begin(); it != pending_renewals_.end();) {
+        if (it->second <= now) {
+          due.push_back(it->first);
+          it = pending_renewals_.erase(it);
+        } else {
+          ++it;
+        }
+      }
+      // entities_mutex_ is taken before renew_mutex_ (renew() checks readers_ again under it).
+      lock.unlock();
+      for (FastReader* r : due) renew(r);
+      // What the old readers held is free now, but this process keeps freed blocks in its heap
+      // (apply_process_settings), in whichever arena the vendor's receive thread used: give
+      // them back now, and once more after what the components free in reply (a displaced
+      // slot, a worker's copy).
+      malloc_trim(0);
+      release_freed_memory_soon();
+      lock.lock();
+    }
+  }
+
+  /// Deletes the reader's vendor reader and creates it again, same topic, QoS and listener.
+  /// The old one goes first: its payload pool is per topic and freed with its last reader,
+  /// and with it the entries a huge sample enlarged and any half-reassembled sample Fast DDS
+  /// lost track of. Samples arriving in between (well under a millisecond here) are lost.
+  void renew(FastReader* r) {
+    std::lock_guard<std::mutex> lock(entities_mutex_);
+    {
+      std::lock_guard<std::mutex> rl(renew_mutex_);
+      if (!readers_.count(r)) return;  // released meanwhile
+    }
+    fdds::DataReader* old = r->reader;
+    if (!old) return;
+    const fdds::DataReaderQos q = old->get_qos();
+    fdds::TopicDescription* topic = const_cast<fdds::TopicDescription*>(old->get_topicdescription());
+    {
+      std::lock_guard<std::mutex> rl(r->reader_mutex);
+      r->reader = nullptr;
+    }
+    forget_local(guid_string(old->guid()));
+    old->set_listener(nullptr);
+    subscriber_->delete_datareader(old);
+    fdds::DataReader* fresh = subscriber_->create_datareader(topic, q, r, fdds::StatusMask::all());
+    if (!fresh) return;  // status() reports it unmatched from now on
+    {
+      std::lock_guard<std::mutex> rl(r->reader_mutex);
+      r->reader = fresh;
+    }
+    ++r->renewals;
+    {
+      std::lock_guard<std::mutex> rl(renew_mutex_);
+      for (auto& kv : r->big_samples) kv.second.renewed = true;
+    }
+
+    record_local(EndpointInfo::Kind::reader, r->name, r->type_name, fresh->guid(), r->profile);
+  }
 
   void on_endpoint(EndpointInfo::Kind kind, const frtps::rtps::GUID_t& guid, const std::string& topic,
                    const std::string& type, const QosProfile& qos, bool removed) {
@@ -394,6 +760,14 @@ class FastParticipant : public Participant, public fdds::DomainParticipantListen
   std::set<std::string> types_;
   std::map<std::string, EndpointInfo> local_;
   std::map<std::string, EndpointInfo> remote_;
+  // Reader renewals; renew_mutex_ guards readers_, pending_renewals_ and stopping_.
+  std::mutex renew_mutex_;
+  std::condition_variable renew_cv_;
+  std::set<FastReader*> readers_;
+  std::map<FastReader*, int64_t> pending_renewals_;  ///< reader → when to renew it (steady_ns)
+  bool stopping_ = false;
+  std::thread renewer_;
+  std::shared_ptr<FragmentJudge> judge_ = std::make_shared<FragmentJudge>();
 };
 
 }  // namespace

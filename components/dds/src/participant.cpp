@@ -2,11 +2,64 @@
 
 #include "backends.hpp"
 
+#include <malloc.h>
+
 #include <cctype>
+#include <chrono>
+#include <condition_variable>
 #include <cstdlib>
 #include <ctime>
+#include <mutex>
+#include <thread>
 
 namespace palpate::dds {
+
+namespace detail {
+
+namespace {
+// One per process, never destroyed (a request may come from a vendor thread while the process
+// exits): the thread waits for a second without requests, then trims.
+struct Trimmer {
+  std::mutex mutex;
+  std::condition_variable cv;
+  int64_t last_request_ns = 0;
+  bool pending = false;
+  std::thread thread;
+  void run() {
+    std::unique_lock<std::mutex> lock(mutex);
+    for (;;) {
+      cv.wait(lock, [this] { return pending; });
+      const int64_t due = last_request_ns + 1'000'000'000;
+      const int64_t now = steady_ns();
+      if (now < due) {
+        cv.wait_for(lock, std::chrono::nanoseconds(due - now));
+        continue;
+      }
+      pending = false;
+      lock.unlock();
+      malloc_trim(0);
+      lock.lock();
+    }
+  }
+};
+}  // namespace
+
+void release_freed_memory_soon() {
+  static Trimmer* trimmer = [] {
+    auto* t = new Trimmer;
+    t->thread = std::thread([t] { t->run(); });
+    t->thread.detach();
+    return t;
+  }();
+  {
+    std::lock_guard<std::mutex> lock(trimmer->mutex);
+    trimmer->last_request_ns = steady_ns();
+    trimmer->pending = true;
+  }
+  trimmer->cv.notify_one();
+}
+
+}  // namespace detail
 
 Backend parse_backend(const std::string& name) {
   if (name == "fastdds" || name == "fast" || name == "fastrtps") return Backend::fast_dds;

@@ -15,6 +15,7 @@
 #include <palpate/dds/type_support.hpp>
 
 #include <atomic>
+#include <limits>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -100,12 +101,22 @@ struct EndpointInfo {
 
 namespace detail {
 
+/// This process keeps freed blocks in its heap (palpate::apply_process_settings: 64 MiB mmap
+/// and 256 MiB trim thresholds, for the mesh builder), so the megabytes a huge sample took stay
+/// resident after they are freed. Whoever frees one calls this: about a second after the last
+/// call, a background thread gives the heap's free pages back (malloc_trim).
+void release_freed_memory_soon();
+
 /// Where a backend hands a received sample: its serialized bytes (encapsulation header
 /// included), on the vendor's delivery thread. The typed layer deserializes them.
 class SampleSink {
  public:
   virtual ~SampleSink() = default;
   virtual void deliver(const uint8_t* data, size_t length, const SampleInfo& info) = 0;
+  /// The longest serialized sample this sink takes (encapsulation included). A backend may
+  /// refuse a longer one before reassembling it, and then calls oversized() once for it.
+  virtual size_t max_sample_bytes() const { return std::numeric_limits<size_t>::max(); }
+  virtual void oversized() {}
 };
 
 /// Matching and QoS statuses are read from the vendor on demand (its listeners miss

@@ -10,7 +10,7 @@
 //
 // Hostile or broken writers: a sample longer than limit_bytes() is dropped before it is
 // decoded (a 10^6-element array would otherwise grow every slot for good, on the loop's
-// thread), and an accept() predicate may refuse a decoded sample before it becomes the
+// thread; the Fast DDS backend refuses it before reassembling it, docs/hostile_input.md), and an accept() predicate may refuse a decoded sample before it becomes the
 // latest value, so a bad sample never displaces the good one before it. Both are counted in
 // status().
 #pragma once
@@ -95,12 +95,20 @@ class Subscription : private detail::SampleSink {
  private:
   static constexpr unsigned kIndex = 3u;
   static constexpr unsigned kFresh = 4u;
+  /// A slot that last held a sample longer than this starts afresh before the next one is
+  /// decoded into it, so a huge sample on a port without a byte limit (a may-allocate callback:
+  /// a scene mesh, a cloud) is kept while it is a latest value, not in all three slots for
+  /// good. A limited port (256 KiB) never reaches it: its slots keep their capacity.
+  static constexpr size_t kKeptSlotBytes = 1 << 20;
   struct Slot {
     T value{};
     SampleInfo info;
     bool valid = false;
+    size_t bytes = 0;  ///< serialized length of the sample last decoded here
   };
 
+  size_t max_sample_bytes() const override { return max_bytes_.load(std::memory_order_relaxed); }
+  void oversized() override { oversized_.fetch_add(1, std::memory_order_relaxed); }
   void deliver(const uint8_t* data, size_t length, const SampleInfo& info) override {
     if (length > max_bytes_.load(std::memory_order_relaxed)) {
       oversized_.fetch_add(1, std::memory_order_relaxed);
@@ -110,6 +118,11 @@ class Subscription : private detail::SampleSink {
     Slot& s = slots_[writer_];
     // The writer-side slot is private until the exchange below, so a sample that fails
     // half-way leaves nothing visible; it is overwritten by the next delivery.
+    if (s.bytes > kKeptSlotBytes) {
+      s.value = T{};
+      detail::release_freed_memory_soon();
+    }
+    s.bytes = length;
     if (!type_support<T>().deserialize(data, length, &s.value)) {
       malformed_.fetch_add(1, std::memory_order_relaxed);
       return;

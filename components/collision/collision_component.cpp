@@ -93,7 +93,7 @@ class CollisionComponent : public Component {
 
     const double max_rate_hz = params().declare(
         "max_query_rate_hz", 2000, "Hz", 10, 100000,
-        "PSM poses queried per second at most (bursts of 20 pass); the excess is skipped and counted");
+        "PSM poses queried per second at most (bursts of 100 pass); the excess is skipped and counted");
     rate_guard_ = std::make_unique<RateGuard>(max_rate_hz, RateGuard::kLoopBurst);
     contact_pub_ = make_publisher<ContactState>("contact", "/palpate/contact", "loop");
     scene_pub_ = make_publisher<Scene>("scene", "/palpate/scene", "scene");

@@ -66,7 +66,7 @@ class MtmControl : public Component {
     reengagement_ = std::make_unique<control::Reengagement>(cp.input_deadline_s, reengage_after_s_);
     const double max_rate_hz = params().declare(
         "max_input_rate_hz", 2000, "Hz", 10, 100000,
-        "arm states acted on per second at most (bursts of 20 pass); the excess is dropped and counted");
+        "arm states acted on per second at most (bursts of 100 pass); the excess is dropped and counted");
     rate_guard_ = std::make_unique<RateGuard>(max_rate_hz, RateGuard::kLoopBurst);
     const std::string fixture = params().declare_string("fixture", "none", "virtual fixture in M instead of contacts",
                                                         {"none", "plane"});

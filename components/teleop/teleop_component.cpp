@@ -53,7 +53,7 @@ class TeleopComponent : public Component {
                                       "stop following when the PSM's pose is older than this");
     const double max_rate_hz = params().declare(
         "max_input_rate_hz", 2000, "Hz", 10, 100000,
-        "MTM poses acted on per second at most (bursts of 20 pass); the excess is dropped and counted");
+        "MTM poses acted on per second at most (bursts of 100 pass); the excess is dropped and counted");
     rate_guard_ = std::make_unique<RateGuard>(max_rate_hz, RateGuard::kLoopBurst);
     teleop_ = std::make_unique<teleop::Teleop>(p);
     if (!context().state_dir.empty()) {

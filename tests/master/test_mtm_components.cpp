@@ -2,6 +2,7 @@
 // and the controller's output contract (one command per arm sample, carrying its stamp).
 #include <palpate/base/data_path.hpp>
 #include <palpate/framework/component.hpp>
+#include <palpate/framework/stamp.hpp>
 #include <palpate/gravity_id/gravity_id.hpp>
 #include <palpate/msgs.hpp>
 #include <palpate/robot/robot_model.hpp>
@@ -102,9 +103,10 @@ TEST(MtmControlComponent, OneCommandPerSampleWithItsStampAndGravity) {
   js.position(q);
   js.velocity(std::vector<double>(7, 0.0));
   js.effort(std::vector<double>(7, 0.0));
+  // Stamps on this host's clock: mtm_control refuses samples stamped over 10 s from it.
+  const int64_t t0_ns = dds::now_ns();
   for (int k = 1; k <= 5; ++k) {
-    js.header().stamp().sec(100);
-    js.header().stamp().nanosec(1000000u * k);
+    set_time(js.header().stamp(), t0_ns + 1000000LL * k);
     state.publish(js);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
@@ -132,11 +134,11 @@ TEST(MtmControlComponent, OneCommandPerSampleWithItsStampAndGravity) {
   const Eigen::VectorXd pi = gravity_id::read_parameters(palpate::data_dir() + "/config/mtm_gravity.yaml", model);
   const Eigen::VectorXd g = gravity_id::predict(model, data, pi, Eigen::Map<const Eigen::VectorXd>(q.data(), 7));
   for (size_t k = 0; k < got.size(); ++k) {
-    EXPECT_EQ(got[k].header().stamp().nanosec(), 1000000u * (k + 1));
+    EXPECT_EQ(to_ns(got[k].header().stamp()), t0_ns + 1000000LL * static_cast<int64_t>(k + 1));
     ASSERT_EQ(got[k].effort().size(), 7u);
     for (int i = 0; i < 7; ++i) EXPECT_NEAR(got[k].effort()[i], g(i), 1e-9);
   }
-  EXPECT_NE(last_error.find("1 input(s) rejected"), std::string::npos) << last_error;
+  EXPECT_NE(last_error.find("1 arm state(s) of the wrong size rejected"), std::string::npos) << last_error;
 }
 
 TEST(MtmControlComponent, AnErrorTransitionCommandsZeroEffortAndStopsCommanding) {
@@ -158,6 +160,7 @@ TEST(MtmControlComponent, AnErrorTransitionCommandsZeroEffortAndStopsCommanding)
     std::lock_guard<std::mutex> lock(m);
     return got.size();
   };
+  set_time(js.header().stamp(), dds::now_ns());  // a plausible stamp: the sample is acted on
   state.publish(js);
   ASSERT_TRUE(wait_until([&] { return count() >= 1; }));
   {
@@ -177,6 +180,7 @@ TEST(MtmControlComponent, AnErrorTransitionCommandsZeroEffortAndStopsCommanding)
   }
   // ... and no command for arm samples from then on.
   for (int k = 0; k < 5; ++k) {
+    set_time(js.header().stamp(), dds::now_ns());  // samples it would act on, were it not in error
     state.publish(js);
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
@@ -191,7 +195,9 @@ TEST(MtmControlComponent, TheLoopPathAddsNoAllocationToTheVendors) {
   // publish of measured_js on this thread runs, synchronously and on this thread: palpate's
   // serialization, the vendor's write and delivery, deserialization into the subscription's
   // slot, MtmControl's whole callback (controller, command message) and its servo_jf publish.
-  auto ctl = make("palpate::MtmControl", "MTMC", "{}", {"measured_js", "servo_jf", "contact"});
+  // The samples go out back to back, far above the arm's rate: the rate guard (the hostile-input
+  // bound, not what this test is about) is opened so that each one runs the whole loop path.
+  auto ctl = make("palpate::MtmControl", "MTMC", "{max_input_rate_hz: 100000}", {"measured_js", "servo_jf", "contact"});
   dds::Publisher<JointState> state(*participant(), "/MTMC/measured_js", qos()->profile("loop"));
   dds::Subscription<JointState> cmd(*participant(), "/MTMC/servo_jf", qos()->profile("command_reliable"));
   ASSERT_TRUE(wait_until([&] { return state.matched() > 0 && cmd.matched() > 0; }));
@@ -201,15 +207,16 @@ TEST(MtmControlComponent, TheLoopPathAddsNoAllocationToTheVendors) {
   js.velocity(std::vector<double>(7, 0.01));
   js.effort(std::vector<double>(7, 0.0));
   const uint64_t before = ctl->figures().cycles;
+  const int64_t t0_ns = dds::now_ns();  // stamps on this host's clock (implausible ones are refused)
   for (int k = 0; k < 200; ++k) {  // warm up: pools and vector capacities settle
-    js.header().stamp().nanosec(1000000u * k);
+    set_time(js.header().stamp(), t0_ns + 1000000LL * k);
     state.publish(js);
   }
   size_t allocations = 0;
   {
     palpate::test::CountAllocations counter;
     for (int k = 200; k < 400; ++k) {
-      js.header().stamp().nanosec(1000000u * k);
+      set_time(js.header().stamp(), t0_ns + 1000000LL * k);
       state.publish(js);
     }
     allocations = counter.count();
@@ -257,8 +264,9 @@ TEST(MtmControlComponent, ServoCfModeSendsABodyWrenchAndAsksForGravityCompensati
   JointState js;
   js.position({0, 0, 0.2, 0, 0, 0, 0});  // handle at y ≈ −0.327: 2.7 cm inside the wall
   js.velocity(std::vector<double>(7, 0.0));
+  const int64_t t0_ns = dds::now_ns();  // stamps on this host's clock (implausible ones are refused)
   for (int k = 1; k <= 20; ++k) {
-    js.header().stamp().nanosec(1000000u * k);
+    set_time(js.header().stamp(), t0_ns + 1000000LL * k);
     state.publish(js);
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }

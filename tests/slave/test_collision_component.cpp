@@ -67,7 +67,8 @@ TEST(CollisionComponent, ScenesFromTopicsAddRejectReplaceAndRemove) {
   p.pose().position().y(-0.0031);
   p.pose().position().z(0.010);  // the SPR centre 10 mm above z = 0: 5 mm deep into a plate there
   p.pose().orientation().w(1);
-  int64_t stamp_ns = 1'700'000'000'000'000'000;
+  const int64_t first_stamp_ns = dds::now_ns();  // this host's clock: poses stamped 10 s off it are refused
+  int64_t stamp_ns = first_stamp_ns;
   // Publishes poses until the newest contact satisfies pred (or 5 s pass).
   const auto until = [&](auto pred) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
@@ -96,7 +97,7 @@ TEST(CollisionComponent, ScenesFromTopicsAddRejectReplaceAndRemove) {
     const int64_t got = to_ns(c.sample->header().stamp());
     EXPECT_LE(got, stamp_ns);
     EXPECT_GT(got, stamp_ns - 200'000'000);
-    EXPECT_EQ((got - 1'700'000'000'000'000'000) % 1'000'000, 0) << "not one of our pose stamps";
+    EXPECT_EQ((got - first_stamp_ns) % 1'000'000, 0) << "not one of our pose stamps";
   }
 
   SceneMesh bad = plate(2, -0.002);

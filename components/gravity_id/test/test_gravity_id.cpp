@@ -100,8 +100,11 @@ TEST(GravityId, CalibrationOnTheSimulatedMtmShowsTheUnmodeledEffects) {
   for (int c : fit.base_columns) std::printf(" %d", c);
   std::printf("\n");
 
-  // Coulomb friction at rest is ~0 (tanh), so the rigid case is limited by settling only.
-  EXPECT_LT(rigid_fit.prediction_max.maxCoeff(), 0.01);
+  // The rigid case is limited by settling and by Coulomb friction: with the plant's tanh 2 mrad/s
+  // wide (it holds the arm below breakaway, as a real MTM's friction does), a PD-held pose
+  // settles with part of f_c (0.05 N·m on joint 2) in its torque — 0.011 N·m measured; it
+  // was < 0.01 with a 20 mrad/s tanh, under which the arm also crept away uncompensated.
+  EXPECT_LT(rigid_fit.prediction_max.maxCoeff(), 0.02);
   // The wrist-pitch spring (0.03 N·m/rad over ±1.5 rad) and cable residuals show up.
   EXPECT_GT(fit.prediction_max.maxCoeff(), 3 * rigid_fit.prediction_max.maxCoeff());
   EXPECT_GT(fit.prediction_rms(4), 0.005);

@@ -70,7 +70,9 @@ class View : public Component {
     wrench_ = make_subscription<view::WrenchStamped>("haptic_wrench", "/palpate/haptic_wrench", "loop", {}, keep);
     psm_cp_ = make_subscription<view::PoseStamped>("psm_cp", "/" + s.psm + "/measured_cp", "loop", {}, keep);
     mtm_cp_ = make_subscription<view::PoseStamped>("mtm_cp", "/" + s.mtm + "/measured_cp", "loop", {}, keep);
-    scene_ = make_subscription<view::Scene>("scene", "/palpate/scene", "scene", {}, keep);
+    // The scene is whole meshes (often over the 256 KiB a loop port takes): a port that may
+    // hold large samples, not a loop port.
+    scene_ = make_subscription<view::Scene>("scene", "/palpate/scene", "scene", {}, CallbackKind::may_allocate);
     status_ = make_subscription<view::ComponentStatus>(
         "status", "/palpate/status", "status",
         [this](const view::ComponentStatus& st, const dds::SampleInfo&) {

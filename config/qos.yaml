@@ -2,13 +2,22 @@
 # A topic listed under `topics` uses that profile; other topics use the profile their port
 # names in code; `default_profile` is for anything else.
 profiles:
-  # The haptic loop at 500 Hz – 1 kHz: newest sample only, never retransmit stale data.
+  # The haptic loop at 500 Hz – 1 kHz: newest sample only, never retransmit stale data. Across
+  # three hosts with 20 % loss per link it kept 680 contacts/s and a 18.5 ms latency p99; the
+  # same topics reliable kept 640/s, 30.5 ms, and had not recovered in the next press
+  # (docs/network.md).
   loop:
     reliability: best_effort
     durability: volatile
     history: keep_last
     depth: 1
     deadline_ms: 10
+  # The loop profile made reliable (keep last 1, same deadline): only to compare the two under
+  # loss (tools/hosts.py --loop-qos reliable, docs/network.md); every end of a topic must use
+  # it, as a reliable reader does not match a best-effort writer.
+  loop_reliable:
+    base: loop
+    reliability: reliable
   # Commands to a real dVRK: its ROS 2 bridge subscribes RELIABLE, depth 1.
   command_reliable:
     reliability: reliable

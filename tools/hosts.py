@@ -366,7 +366,7 @@ def main():
     hosts = Hosts().up()
     dep = None
     try:
-        qos = {t: "command_reliable" for t in LOOP_TOPICS} if a.loop_qos == "reliable" else None
+        qos = {t: "loop_reliable" for t in LOOP_TOPICS} if a.loop_qos == "reliable" else None
         dep = Deployment(hosts, a.container, a.monitor, a.domain, tmp, a.layout, a.scenario, qos=qos,
                          input_deadline_s=a.input_deadline)
         if cases:

@@ -15,7 +15,7 @@ multicast discovery on the namespaces' own eth0. Nothing on the machine's interf
   held and copied packets; the force commanded to the MTM stays finite and within
   mtm_control's 8 N bound in every command of the run; after each case the loop carries on
   (contacts at the console in the next press's hold at least 60 % of the clean press's rate),
-  and after the last one it is back (that press's peak force within 30 % of the clean one's).
+  and after the last one it is back (80 %).
   The hold's handle motion early and late under each case is printed and goes into
   docs/network.md; it is not asserted: under 2 ± 1 ms jitter it has grown (an open problem,
   docs/network.md), and a test may not claim what the loop does not do.
@@ -121,8 +121,11 @@ class ThreeHosts(unittest.TestCase):
                 if r["case"] == "reorder":
                     self.assertTrue(all(c["reordered"] > 10 for c in counts.values()), counts)
                 self.assertGreater(after["contact_rate_hz"], 0.6 * clean["contact_rate_hz"], after)
+        # Back after the last case: the loop's throughput as before. (Not its peak force: some
+        # presses across hosts peak at 4.5-5 N against the usual 3 N, clean ones too — an open
+        # problem, docs/network.md.)
         last = runs[-1]["after_figures"]
-        self.assertLess(abs(last["peak_force_N"] - clean["peak_force_N"]), 0.3 * clean["peak_force_N"], last)
+        self.assertGreater(last["contact_rate_hz"], 0.8 * clean["contact_rate_hz"], last)
 
 
 if __name__ == "__main__":

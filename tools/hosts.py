@@ -39,10 +39,12 @@ dup (10 % duplicated), reorder (10 % held 3 ms more, overtaken by the next ones)
 
 Figures (JSON per press, from an observer palpate_monitor on the console host, which sees
 mtm_control's commands and the handle without a hop, and mtm_control's status windows):
-  max_force_N, non_finite, contact_rate_hz (contacts reaching the console), latency_ms
-  (median / p99: MTM sample → teleop → PSM → contact → effort command), peak_force_N,
-  hold_pp_early_mm / hold_pp_late_mm (handle z peak-to-peak 1.25–2.75 s and 4.5–6 s after
-  |F| passed 1 N: early and late in the 6 s hold), max_penetration_mm.
+  max_force_N, non_finite, contact_rate_hz (contacts reaching the console in the hold),
+  latency_median_ms / latency_p99_ms (MTM sample → teleop → PSM → contact → effort command),
+  peak_force_N, hold_pp_early_mm / hold_pp_late_mm (handle z peak-to-peak 1.5–3 s and 5–6.5 s
+  after the handle passed halfway down: early and late in the 6 s hold), max_penetration_mm.
+A press is the handle below halfway down its stroke (Presses), whatever the force does.
+Needs root (ip netns, nft, iptables); --netem defaults to the install's lib/palpate/palpate_netem.
 """
 import argparse
 import csv

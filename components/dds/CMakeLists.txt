@@ -3,6 +3,7 @@ add_library(palpate_dds SHARED
   src/participant.cpp
   src/qos.cpp
   src/fastdds_backend.cpp
+  src/fastdds_receive_guard.cpp
   src/fastdds_qos.cpp
   src/cyclone_backend.cpp
   src/cyclone_sertype.cpp)

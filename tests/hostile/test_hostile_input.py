@@ -4,7 +4,8 @@ a raw Cyclone writer (hostile_publisher, idlc's C types, nothing of palpate) sen
 for about a second on every topic the loop's components read. Asserted:
 
 - every case is counted, by name, in the status `values` of each component it reaches (the
-  counter grew over the case: a case that was not delivered, or not counted, fails);
+  counter grew over the case: a case that was not delivered, or not counted, fails; in the
+  rate case, by at least one of the guards: ANY_OF);
 - no process died or was restarted (same pids, no "restarting" in the launcher's log);
 - the haptic force (wrench.csv, every command's F_M) is finite and at most 8 N throughout;
 - contacts keep flowing after the last case (a contact row within every 0.1 s of the last
@@ -77,6 +78,13 @@ EXPECTED = {
              ("teleop", "rejected_stamp"), ("psm_sim", "rejected_stamp"), ("collision", "poses_rejected_stamp")],
     "rate": [("mtm_control", "rate_excess"), ("teleop", "rate_excess")],
 }
+# Cases where one of the pairs growing is enough. In the rate case a guard counts only the
+# samples its vendor hands over, and a keep-last reader whose callback falls behind hands over
+# fewer: in a CI run under full load mtm_control took 1.66 kHz of the 10 kHz sent (its guard
+# at 2 kHz saw nothing to drop) while teleop counted 91. The guard's arithmetic at every rate
+# is framework.unit's (RateGuard); here, that a second writer is met by some guard, and that
+# the commands stay under the bound (asserted below either way).
+ANY_OF = {"rate"}
 CASE_S = 1.0
 DISCOVERY_S = 1.5  # hostile_publisher waits this long before its first sample
 
@@ -181,39 +189,49 @@ class HostileInput(unittest.TestCase):
             if case + " again" in windows:
                 t1 = windows[case + " again"][1]
             before, after = counters(status, t0 - DISCOVERY_S), counters(status, t1 + 1.3)
+            grown = []
             for comp, key in pairs:
                 grew = after.get((comp, key), 0) - before.get((comp, key), 0)
                 report.append(f"{case:9s} {comp:12s} {key:34s} +{grew:.0f}")
-                if grew <= 0:
+                grown.append(grew > 0)
+                if grew <= 0 and case not in ANY_OF:
                     missing.append(f"{case}: {comp} {key}")
-        # Alive, not restarted.
-        self.assertEqual(pids_before, pids_after, "a process died or was restarted")
-        self.assertNotIn("restarting", log, log[-3000:])
-        # The haptic force: finite and bounded throughout.
+            if case in ANY_OF and not any(grown):
+                missing.append(f"{case}: none of " + ", ".join(f"{c} {k}" for c, k in pairs))
+        # Every figure goes into the report, printed before any assertion, so that a failure
+        # in CI says which check and with what numbers.
         F = [(float(w["t_rx_s"]), force(w)) for w in wrench]
         during = [f for t, f in F if windows["nan"][0] - 1 <= t <= t_end]
-        self.assertTrue(during, "no wrench rows")
-        self.assertTrue(all(math.isfinite(f) for _, f in F), "non-finite haptic force")
-        report.append(f"largest |F_M| {max(f for _, f in F):.2f} N over {len(F)} commands")
-        self.assertLessEqual(max(f for _, f in F), FORCE_BOUND_N)
+        finite = all(math.isfinite(f) for _, f in F)
+        largest = max((f for _, f in F), default=float("nan"))
+        report.append(f"largest |F_M| {largest:.2f} N over {len(F)} commands ({len(during)} during the cases)")
         # The rate case did not drive mtm_control past its bound (2 kHz + 20 %).
         t0, t1 = windows["rate"]
         n_rate = sum(1 for t, _ in F if t0 + 0.2 <= t <= t1 - 0.1)
         rate_hz = n_rate / (t1 - t0 - 0.3)
         report.append(f"rate case: mtm_control commands {rate_hz:.0f}/s")
-        self.assertLess(rate_hz, 2400, "mtm_control was driven past max_input_rate_hz")
         # Contacts flow afterwards.
         last = [float(c["t_rx_s"]) for c in contact if t_end - 1.0 <= float(c["t_rx_s"]) <= t_end]
         gaps = [b - a for a, b in zip(last, last[1:])]
-        self.assertTrue(last and max(gaps, default=1.0) < 0.1, f"contacts stopped after the cases ({len(last)} rows)")
-        # Memory: no growth beyond the bound.
+        report.append(f"contacts in the last second: {len(last)}, largest gap {max(gaps, default=float('nan')):.3f} s")
         for name, kB in rss_before.items():
             report.append(f"RSS {name:10s} before {kB} kB, after one pass {rss_pass1.get(name)} kB, "
                           f"after the second huge+nan {rss_after.get(name)} kB")
+        report.append(f"processes before {pids_before}, after {pids_after}")
         print("\n".join(report))
+        # Alive, not restarted.
+        self.assertEqual(pids_before, pids_after, "a process died or was restarted")
+        self.assertNotIn("restarting", log, log[-3000:])
+        # The haptic force: finite and bounded throughout.
+        self.assertTrue(during, "no wrench rows")
+        self.assertTrue(finite, "non-finite haptic force")
+        self.assertLessEqual(largest, FORCE_BOUND_N)
+        self.assertLess(rate_hz, 2400, "mtm_control was driven past max_input_rate_hz")
+        self.assertTrue(last and max(gaps, default=1.0) < 0.1, f"contacts stopped after the cases ({len(last)} rows)")
+        # Memory: no growth beyond the bound.
         for name, kB in rss_before.items():
             self.assertLessEqual(rss_after[name] - kB, RSS_BOUND_KB, f"{name} grew {rss_after[name] - kB} kB")
-        self.assertFalse(missing, "not counted: " + ", ".join(missing) + "\n" + "\n".join(report))
+        self.assertFalse(missing, "not counted: " + ", ".join(missing))
 
 
 if __name__ == "__main__":

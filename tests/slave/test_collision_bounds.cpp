@@ -279,7 +279,11 @@ TEST(CollisionBounds, LargeMeshBuildsWithoutStallingContacts) {
               idle_gap_ms, triangles, remote_mesh() ? "from the pose process" : "delivered in process", build_s, busy_gap_ms,
               (end - idle_end) / (build_s + 1.0));
   // Measured here under other engineers' load: 11-117 ms (idle 5-10 ms), the build 4.6-10 s;
-  // a builder that took the query thread's core, or a build on the loop, stalls for seconds.
-  EXPECT_LT(busy_gap_ms, 250.0) << "the large mesh stalled the contacts";
+  // in a CI run with another test on the second core, 601 ms within a 6.4 s build. A build on
+  // the loop, or a builder holding the query thread's lock, stalls the contacts for the whole
+  // build: the bound is the build's own duration, measured in the same run (a quarter of it),
+  // so that load that slows both does not decide the result. The gaps' size under a quiet
+  // machine is a figure, printed above and in docs/hostile_input.md.
+  EXPECT_LT(busy_gap_ms, 0.25 * build_s * 1e3) << "the large mesh stalled the contacts";
   comp->deactivate();
 }

@@ -29,7 +29,6 @@ The fault comes in the second press, 0.3 s after its force passed 1 N. Per trial
                 after SIGCONT, against step_normal_N, the largest before the fault
 """
 import argparse
-import csv
 import json
 import math
 import os
@@ -41,6 +40,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import soak  # noqa: E402  (its processes(): a graph's children by their launcher environment)
+from run_folder import force, read_csv, stop, stop_group  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PROCESSES = ["collision", "teleop", "psm", "perception", "camera", "monitor", "control"]
@@ -48,14 +48,6 @@ STALE = {"collision", "psm", "teleop"}        # their loss makes mtm_control's i
 SENSING = {"camera", "perception"}            # not in the loop: the scene holds
 FORCE_BOUND_N = 8.0
 DEADLINE_S, FADE_S, WATCHDOG_S = 0.02, 0.1, 0.05
-
-
-def read_csv(path):
-    try:
-        with open(path) as f:
-            return list(csv.DictReader(f))
-    except FileNotFoundError:
-        return []
 
 
 def find_pid(domain, process):
@@ -142,10 +134,6 @@ def episodes(F, t_from, t_to):
     return out
 
 
-def force(row):
-    return math.sqrt(sum(float(row[k]) ** 2 for k in ("f_x", "f_y", "f_z")))
-
-
 def run_trial(container, monitor, process, fault, domain, keep=False):
     tmp = tempfile.mkdtemp(prefix=f"palpate_fault_{process}_{fault}_")
     graph = os.path.join(tmp, "graph.yaml")
@@ -184,14 +172,8 @@ def run_trial(container, monitor, process, fault, domain, keep=False):
         result["t_fault"] = t_fault
         time.sleep(14.5)  # restart, resume and two more whole presses
     finally:
-        os.killpg(launcher.pid, signal.SIGINT)
-        try:
-            launcher.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            os.killpg(launcher.pid, signal.SIGKILL)
-            launcher.wait()
-        observer.send_signal(signal.SIGINT)
-        observer.wait(timeout=30)
+        stop_group(launcher)
+        stop(observer)
     with open(os.path.join(tmp, "launch.log")) as f:
         result["restarts"] = sum(1 for line in f if f"restarting {process}" in line)
     analyse(result, obs_dir)

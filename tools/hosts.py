@@ -47,7 +47,6 @@ A press is the handle below halfway down its stroke (Presses), whatever the forc
 Needs root (ip netns, nft, iptables); --netem defaults to the install's lib/palpate/palpate_netem.
 """
 import argparse
-import csv
 import json
 import math
 import os
@@ -56,6 +55,9 @@ import subprocess
 import sys
 import tempfile
 import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from run_folder import force, read_csv, stop_group  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 HOSTS = ("console", "patient", "monitor")
@@ -161,19 +163,6 @@ class Hosts:
         return counts
 
 
-def read_csv(path):
-    """The complete rows of a CSV that may still be growing (a partial last row is left out)."""
-    try:
-        with open(path) as f:
-            return [r for r in csv.DictReader(f) if None not in r.values()]
-    except FileNotFoundError:
-        return []
-
-
-def force(row):
-    return math.sqrt(sum(float(row[k]) ** 2 for k in ("f_x", "f_y", "f_z")))
-
-
 class Deployment:
     """The closed loop on Hosts (layout three or one), and an observer palpate_monitor on the
     console host recording into <tmp>/observer."""
@@ -213,13 +202,7 @@ class Deployment:
 
     def stop(self):
         for p, log in reversed(self.procs):
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGINT)
-                try:
-                    p.wait(timeout=30)
-                except subprocess.TimeoutExpired:
-                    os.killpg(p.pid, signal.SIGKILL)
-                    p.wait()
+            stop_group(p)
             log.close()
         self.procs = []
 

@@ -20,6 +20,9 @@ import sys
 import tempfile
 import time
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from run_folder import stop_group  # noqa: E402
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -105,8 +108,7 @@ def main():
                     samples.setdefault(name, []).append((t, kB, pid))
             time.sleep(a.period)
     finally:
-        os.killpg(launcher.pid, 2)
-        launcher.wait(timeout=30)
+        stop_group(launcher)
     result = {}
     failed = False
     print(f"{'process':<12} {'samples':>7} {'RSS first kB':>12} {'RSS last kB':>11} {'RSS max kB':>10} "

@@ -10,7 +10,8 @@ ROOT = "/work/main"
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 sys.path.insert(0, os.path.join(ROOT, "tests", "hostile"))
 import soak
-from test_hostile_input import LOOPBACK, read_csv, force
+from run_folder import force, read_csv, stop, stop_group
+from test_hostile_input import LOOPBACK
 B = os.path.join(ROOT, "build/palpate")
 CONTAINER = f"{B}/components/container/palpate_container"
 MONITOR = f"{B}/components/cli/palpate_monitor"
@@ -77,8 +78,5 @@ try:
         for n in names: os.kill(pids[n], signal.SIGUSR2); print(n, pids[n])
         time.sleep(1)
 finally:
-    os.killpg(launcher.pid, signal.SIGINT)
-    try: launcher.wait(timeout=30)
-    except subprocess.TimeoutExpired:
-        os.killpg(launcher.pid, signal.SIGKILL); launcher.wait()
-    observer.send_signal(signal.SIGINT); observer.wait(timeout=30)
+    stop_group(launcher)
+    stop(observer)

@@ -23,10 +23,8 @@ for about a second on every topic the loop's components read. Asserted:
 
 usage: test_hostile_input.py CONTAINER MONITOR HOSTILE_PUBLISHER
 """
-import csv
 import math
 import os
-import signal
 import subprocess
 import sys
 import tempfile
@@ -36,6 +34,7 @@ import unittest
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "tools"))
 import soak  # noqa: E402  (processes(domain), rss_kB(pid))
+from run_folder import force, read_csv, stop, stop_group  # noqa: E402
 
 CONTAINER = MONITOR = HOSTILE = None
 DOMAIN = 193
@@ -89,15 +88,6 @@ CASE_S = 1.0
 DISCOVERY_S = 1.5  # hostile_publisher waits this long before its first sample
 
 
-def read_csv(path):
-    """The complete rows of a CSV file a monitor may still be writing (its last line may be cut)."""
-    try:
-        with open(path) as f:
-            return [r for r in csv.DictReader(f) if None not in r.values()]
-    except FileNotFoundError:
-        return []
-
-
 def counters(status_rows, t_until):
     """{(component, key): the newest value} over the status rows received before t_until."""
     out = {}
@@ -112,10 +102,6 @@ def counters(status_rows, t_until):
                 except ValueError:
                     pass
     return out
-
-
-def force(row):
-    return math.sqrt(sum(float(row[k]) ** 2 for k in ("f_x", "f_y", "f_z")))
 
 
 class HostileInput(unittest.TestCase):
@@ -165,14 +151,8 @@ class HostileInput(unittest.TestCase):
             pids_after = soak.processes(DOMAIN)
             rss_after = {n: soak.rss_kB(p) for n, p in pids_after.items()}
         finally:
-            os.killpg(launcher.pid, signal.SIGINT)
-            try:
-                launcher.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                os.killpg(launcher.pid, signal.SIGKILL)
-                launcher.wait()
-            observer.send_signal(signal.SIGINT)
-            observer.wait(timeout=30)
+            stop_group(launcher)
+            stop(observer)
         status = read_csv(os.path.join(obs, "status.csv"))
         wrench = read_csv(os.path.join(obs, "wrench.csv"))
         contact = read_csv(os.path.join(obs, "contact.csv"))

@@ -23,7 +23,6 @@ multicast discovery on the namespaces' own eth0. Nothing on the machine's interf
 usage: test_hosts.py CONTAINER PALPATE MONITOR NETEM CHECKERS_DIR
 """
 import json
-import math
 import os
 import subprocess
 import sys

@@ -48,6 +48,8 @@ STALE = {"collision", "psm", "teleop"}        # their loss makes mtm_control's i
 SENSING = {"camera", "perception"}            # not in the loop: the scene holds
 FORCE_BOUND_N = 8.0
 DEADLINE_S, FADE_S, WATCHDOG_S = 0.02, 0.1, 0.05
+SLACK_S = 0.06  # the observer's receive path and the 1 kHz sampling
+RESUME_BOUND_S = 10.0
 
 
 def find_pid(domain, process):
@@ -113,12 +115,12 @@ class ForceTail:
 def episodes(F, t_from, t_to):
     """The force peak of each press (|F| above 1 N, separated by 0.5 s below 0.1 N) that
     starts in [t_from, t_to) and ends before t_to."""
-    out, peak, start, quiet = [], None, None, None
+    out, peak, quiet = [], None, None
     for t, f in F:
         if t < t_from:
             continue
         if f > 1.0 and peak is None:
-            peak, start = f, t
+            peak = f
         elif peak is not None:
             peak = max(peak, f)
             if f < 0.1:
@@ -255,16 +257,92 @@ def analyse(r, obs_dir):
         r["step_normal_N"] = max(normal, default=0.0)
 
 
+def violations(r):
+    """What a trial's figures break of the issue's requirements, as sentences ([] if none).
+    faults.trials asserts it per trial; --summarize counts it over a campaign."""
+    out = []
+    if "error" in r:
+        return [r["error"]]
+    if r["non_finite"]:
+        out.append(f"{r['non_finite']} non-finite force(s)")
+    if not r["max_force_N"] <= FORCE_BOUND_N + 1e-4:  # CSV: 6 decimals
+        out.append(f"force {r['max_force_N']:.2f} N over the {FORCE_BOUND_N} N bound")
+    if not r["force_at_fault_N"] > 0.5:
+        out.append("the tool was not pressing when the fault came")
+    if r["fault"] == "kill" and r["restarts"] != 1:
+        out.append(f"restarted {r['restarts']} times, not once")
+    if r["process"] in STALE:
+        if not r["fade_s"] <= DEADLINE_S + FADE_S + SLACK_S:
+            out.append(f"fade {r['fade_s'] * 1e3:.0f} ms")
+        if not r["gravity_held"]:
+            out.append("gravity compensation not held")
+    if r["process"] == "control" and not r["fade_s"] <= WATCHDOG_S + SLACK_S:
+        out.append(f"watchdog zero after {r['fade_s'] * 1e3:.0f} ms")
+    if not (math.isfinite(r["resume_s"]) and r["resume_s"] < RESUME_BOUND_S):
+        out.append(f"not back within {RESUME_BOUND_S:.0f} s ({r['resume_s']:.1f})")
+    # The jumps found before the re-engagement fixes: 3.36-4.40 N against 2.81-2.86 N before
+    # the fault. A press on its own varies on this shared machine (3.14 against 2.87 N once in
+    # a full ./tests/run, right after the three-host test; 2.86/2.86 in five runs alone).
+    # 1.10 x + 0.1 N tells them apart (it would not catch the smaller 3.10 against 2.81 N of
+    # teleop's absorb_ratio 0.5, which the one-trial table showed).
+    if not r["peak_after_N"] <= 1.10 * r["peak_before_N"] + 0.1:
+        out.append(f"re-engagement peak {r['peak_after_N']:.2f} N against {r['peak_before_N']:.2f} N before")
+    # Samples queued while stopped must not replay as a force step.
+    if r["fault"] == "stop" and not r["step_after_cont_N"] <= max(2 * r["step_normal_N"], 0.5):
+        out.append(f"step {r['step_after_cont_N']:.2f} N after SIGCONT (the loop's own {r['step_normal_N']:.2f})")
+    return out
+
+
+def summarize(results):
+    """A markdown table of a campaign: per process and fault, the trials, how many broke a
+    requirement (and which), and each figure's median and worst."""
+    def fig(rows, key, scale=1.0, fmt="{:.2f}", worst=max):
+        v = sorted(r[key] * scale for r in rows if isinstance(r.get(key), (int, float)) and math.isfinite(r[key]))
+        if not v:
+            return "—"
+        return (fmt + " / " + fmt).format(v[len(v) // 2], worst(v))
+    lines = ["| process | fault | trials | failed | fade to 0 (ms) median / worst | back after (s) median / worst | "
+             "largest force (N) median / worst | peak after − before (N) median / worst | contact rate while down (Hz) "
+             "median / lowest | step after SIGCONT (N) median / worst |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    failures = []
+    order = [(p, f) for p in PROCESSES for f in ("kill", "stop")]
+    for process, fault in order:
+        rows = [r for r in results if r["process"] == process and r["fault"] == fault]
+        if not rows:
+            continue
+        bad = [(r, violations(r)) for r in rows]
+        bad = [(r, v) for r, v in bad if v]
+        failures += [f"{process} {fault} ({r['dir']}): " + "; ".join(v) for r, v in bad]
+        for r in rows:
+            if "peak_after_N" in r and "peak_before_N" in r:
+                r["peak_rise_N"] = r["peak_after_N"] - r["peak_before_N"]
+        lines.append(f"| {process} | {'SIGKILL' if fault == 'kill' else 'SIGSTOP 2 s'} | {len(rows)} | {len(bad)} | "
+                     f"{fig(rows, 'fade_s', 1e3, '{:.0f}')} | {fig(rows, 'resume_s', fmt='{:.1f}')} | "
+                     f"{fig(rows, 'max_force_N')} | {fig(rows, 'peak_rise_N')} | "
+                     f"{fig(rows, 'contact_rate_hz_after', fmt='{:.0f}', worst=min)} | {fig(rows, 'step_after_cont_N')} |")
+    return lines, failures
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--container", required=True)
-    ap.add_argument("--monitor", required=True)
+    ap.add_argument("--container")
+    ap.add_argument("--monitor")
+    ap.add_argument("--summarize", metavar="JSON", help="print the table of a campaign's --json file and exit")
     ap.add_argument("--processes", default=",".join(PROCESSES))
     ap.add_argument("--faults", default="kill,stop")
     ap.add_argument("--trials", type=int, default=1)
     ap.add_argument("--domain-base", type=int, default=180)
     ap.add_argument("--json", default=None, help="write every trial's figures here")
     a = ap.parse_args()
+    if a.summarize:
+        with open(a.summarize) as f:
+            lines, failures = summarize(json.load(f))
+        print("\n".join(lines))
+        print(f"\n{len(failures)} trial(s) broke a requirement" + "".join("\n  " + x for x in failures))
+        return
+    if not (a.container and a.monitor):
+        ap.error("--container and --monitor are required to run trials")
     results = []
     domain = a.domain_base
     for process in a.processes.split(","):

@@ -13,7 +13,10 @@ the shipped restart policy (on-failure). An observer palpate_monitor outside the
 records contact.csv, wrench.csv (mtm_control's haptic force F_M, published with every
 servo_jf command), effort.csv (the efforts mtm_sim applies) and status.csv.
 
-The fault comes in the second press, 0.3 s after its force passed 1 N. Per trial, from the observer's rows
+The fault comes in the third press, 0.3 s after its force passed 1 N: the two whole presses
+before it are the reference for re-engagement (one was not enough: a first press disturbed
+by the graph's own start-up, 2.46 N against the usual 2.86, made an undisturbed press after
+the restart look like a jump). Per trial, from the observer's rows
 (receive times on this host's clock):
   fade_s        fault → |F_M| < 0.05 N (processes whose loss makes the input stale:
                 collision, psm, teleop — psm_sim's poses carry the stamp of the last
@@ -154,10 +157,10 @@ def run_trial(container, monitor, process, fault, domain, keep=False):
                                 env=env, start_new_session=True)
     result = {"process": process, "fault": fault, "domain": domain, "dir": tmp}
     try:
-        # In the second press, 0.3 s after its force passed 1 N (in its hold).
+        # In the third press, 0.3 s after its force passed 1 N (in its hold).
         tail = ForceTail(os.path.join(obs_dir, "wrench.csv"))
-        if not wait_for(lambda: tail.poll(2, 0.3), 60, poll_s=0.01):
-            result["error"] = "no second press within 60 s"
+        if not wait_for(lambda: tail.poll(3, 0.3), 60, poll_s=0.01):
+            result["error"] = "no third press within 60 s"
             return result
         pid = find_pid(domain, process)
         if pid is None:
@@ -313,7 +316,13 @@ def summarize(results):
             continue
         bad = [(r, violations(r)) for r in rows]
         bad = [(r, v) for r, v in bad if v]
-        failures += [f"{process} {fault} ({r['dir']}): " + "; ".join(v) for r, v in bad]
+        # Beside a re-engagement failure, the press as this case's trials usually had it before
+        # the fault: it tells a jump from a reference press that was itself disturbed.
+        usual = sorted(r["peak_before_N"] for r in rows if math.isfinite(r.get("peak_before_N", float("nan"))))
+        usual_N = usual[len(usual) // 2] if usual else float("nan")
+        failures += [f"{process} {fault} ({r['dir']}): " + "; ".join(v) +
+                     (f" (this case's usual press before the fault: {usual_N:.2f} N)"
+                      if any(x.startswith("re-engagement") for x in v) else "") for r, v in bad]
         for r in rows:
             if "peak_after_N" in r and "peak_before_N" in r:
                 r["peak_rise_N"] = r["peak_after_N"] - r["peak_before_N"]

@@ -3,10 +3,10 @@
 find_package(fcl REQUIRED)
 palpate_add_core_library(palpate_collision_core
   SOURCES src/scene_model.cpp src/obb_fitter.cpp src/query_data.cpp src/spr_query.cpp src/proxy_strategy.cpp
-          src/paper_strategies.cpp src/live_scene.cpp
+          src/paper_strategies.cpp src/live_scene.cpp src/shaft_query.cpp
   PUBLIC_LIBS palpate_geometry Eigen3::Eigen PRIVATE_LIBS fcl)
 palpate_add_unit_test(collision.unit test_collision
-  SOURCES test/test_spr_collision.cpp test/test_triangle_geometry.cpp test/test_live_scene.cpp
+  SOURCES test/test_spr_collision.cpp test/test_triangle_geometry.cpp test/test_live_scene.cpp test/test_shaft_query.cpp
   LIBS palpate_collision_core COUNT_ALLOCATIONS TIMEOUT 300)
 
 palpate_add_component(collision SOURCES collision_component.cpp LIBS palpate_collision_core)

@@ -76,6 +76,7 @@ add_test(NAME slave.sensor_swap
 set_tests_properties(slave.sensor_swap PROPERTIES TIMEOUT 200 RUN_SERIAL TRUE)
 
 palpate_add_component_test(slave.collision_component test_collision_component slave/test_collision_component.cpp)
+target_link_libraries(test_collision_component PRIVATE palpate_robot_model)
 palpate_add_component_test(slave.collision_bounds test_collision_bounds slave/test_collision_bounds.cpp)
 target_link_libraries(test_collision_bounds PRIVATE palpate_geometry)
 

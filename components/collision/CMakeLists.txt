@@ -9,7 +9,7 @@ palpate_add_unit_test(collision.unit test_collision
   SOURCES test/test_spr_collision.cpp test/test_triangle_geometry.cpp test/test_live_scene.cpp test/test_shaft_query.cpp
   LIBS palpate_collision_core COUNT_ALLOCATIONS TIMEOUT 300)
 
-palpate_add_component(collision SOURCES collision_component.cpp LIBS palpate_collision_core)
+palpate_add_component(collision SOURCES collision_component.cpp LIBS palpate_collision_core palpate_robot_model)
 
 # Contact-strategy benchmark (docs/experiments/contact_strategies.md): fidelity and speed of
 # SprQuery's strategies on meshed analytic surfaces. Not a test: run it by hand.

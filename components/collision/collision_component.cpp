@@ -11,6 +11,13 @@
 // joiner rebuilds the whole scene and sees removals) is re-announced when the parts change, at
 // most once a second.
 //
+// The shaft (docs/shaft_contact.md): with shaft_spheres > 0, a row of spheres on the PSM shaft
+// between the wrist and the RCM is queried with each pose as well, the wrist placed by the
+// newest /<psm>/measured_js through the PSM's URDF; what they touch is added to the contact's
+// deflection and velocity as the tip feels it through the lever about the RCM, so the MTM
+// renders tip and shaft together within its one force bound. Joint states older than 20 ms
+// leave the shaft out of that contact (shaft_stale).
+//
 // Hostile input (docs/hostile_input.md): a PSM pose stamped more than 10 s from this host's
 // clock is refused like a non-finite one (poses_rejected_stamp; the contact would carry the
 // stamp to mtm_control), and queries past max_query_rate_hz are skipped (poses_rate_excess):
@@ -24,6 +31,7 @@
 #include <palpate/framework/stamp.hpp>
 #include <palpate/framework/latency_window.hpp>
 #include <palpate/framework/rate_guard.hpp>
+#include <palpate/robot/robot_model.hpp>
 
 #include <atomic>
 #include <chrono>
@@ -54,6 +62,7 @@ class CollisionComponent : public Component {
   using ContactState = palpate_msgs::msg::dds_::ContactState_;
   using SceneMesh = palpate_msgs::msg::dds_::SceneMesh_;
   using Scene = palpate_msgs::msg::dds_::Scene_;
+  using JointState = sensor_msgs::msg::dds_::JointState_;
 
   void on_configure() override {
     const std::string scene = params().declare_path(
@@ -68,6 +77,23 @@ class CollisionComponent : public Component {
     o.query.max_contacts = params().declare_int("max_contacts", 16384, "", 1, 1 << 20, "FCL contacts kept per query");
     const int publish = params().declare_int("publish_contacts", 16, "", 0, 1024, "raw contacts copied into ContactState");
     psm_ = params().declare_string("psm", "PSM1", "CRTK namespace of the slave arm");
+    o.shaft.spheres = params().declare_int("shaft_spheres", 0, "", 0, 64,
+                                           "spheres on the shaft between wrist and RCM (0: the tip's SPR only); "
+                                           "> 0 reads /<psm>/measured_js");
+    o.shaft.radius = params().declare("shaft_radius", 0.005, "m", 0.001, 0.05, "radius of each shaft sphere");
+    o.shaft.spacing = params().declare("shaft_spacing", 0.01, "m", 0.001, 0.1, "between shaft sphere centres");
+    o.shaft.from_wrist = params().declare("shaft_from_wrist", 0.01, "m", 0, 0.3, "from the wrist to the first shaft sphere");
+    const std::string psm_urdf = params().declare_path("psm_urdf", "config/psm.urdf", "URDF of the PSM (where its wrist is)");
+    if (o.shaft.spheres > 0) {
+      try {  // the wrist: the outer wrist pitch axis, link 4's origin (docs/shaft_contact.md)
+        wrist_model_ = std::make_unique<robot::Model>(robot::Model::from_urdf_file(psm_urdf, psm_ + "_base", psm_ + "_link4"));
+      } catch (const std::exception& e) {
+        throw ParameterError(context().name + ": psm_urdf: " + e.what());
+      }
+      wrist_data_ = std::make_unique<robot::Data>(*wrist_model_);
+      q_wrist_ = Eigen::VectorXd::Zero(wrist_model_->dof());
+      js_sub_ = make_subscription<JointState>("psm_js", "/" + psm_ + "/measured_js", "loop");
+    }
     // Input bounds (docs/slave_side.md, "Input bounds"). The PSM's tip stays within ~0.3 m of
     // its remote centre of motion (insertion ≤ 0.24 m plus the 0.42 m tool shaft's reach about
     // the RCM, which is the base frame's origin); a tip beyond a metre is a broken or forged
@@ -150,6 +176,10 @@ class CollisionComponent : public Component {
 
   void add_figures(ComponentFigures& f) override {
     f.cycles = queries_.load();
+    if (wrist_model_) {
+      f.value("shaft_contacts", shaft_contacts_.load());
+      f.value("shaft_stale", shaft_stale_.load());
+    }
     latency_.summary(&f.latency_median_s, &f.latency_p99_s);
     // Counters since configure in values; last_error only what stands now (it clears when
     // the input is good again).
@@ -254,6 +284,11 @@ class CollisionComponent : public Component {
     set_xyz(msg_.tool_tip(), p_SoT_S);
     if (collision::SprQuery* query = live_->query()) fill_contact(query->query(p_SoT_S, v_T_S), query->contacts());
     else clear_contact(p_SoT_S);
+    if (collision::ShaftQuery* shaft = live_->shaft()) {
+      Eigen::Vector3d p_SoW_S;
+      if (wrist(&p_SoW_S)) add_shaft(shaft->query(p_SoW_S, v_T_S));
+      else shaft_stale_.fetch_add(1, std::memory_order_relaxed);
+    }
     contact_pub_->publish(msg_);
     latency_.add((dds::now_ns() - to_ns(m.header().stamp())) * 1e-9);
     queries_.fetch_add(1, std::memory_order_relaxed);
@@ -285,6 +320,32 @@ class CollisionComponent : public Component {
       c.triangle_id(raw[i].triangle);
     }
     msg_.contacts_total(static_cast<uint32_t>(raw.size()));
+  }
+
+  /// The wrist from the newest joint state, if it is recent and well formed. No allocation.
+  bool wrist(Eigen::Vector3d* p_SoW_S) {
+    const dds::Latest<JointState> js = js_sub_->latest();
+    if (!js.sample || js.age_s() > 0.02) return false;
+    const auto& q = js.sample->position();
+    const int n = wrist_model_->dof();
+    if (static_cast<int>(q.size()) < n) return false;
+    for (int i = 0; i < n; ++i) q_wrist_(i) = q[i];
+    if (!q_wrist_.allFinite()) return false;
+    robot::forward_kinematics(*wrist_model_, *wrist_data_, q_wrist_);
+    *p_SoW_S = wrist_data_->X_BT.translation();
+    return true;
+  }
+
+  /// Adds what the shaft touches, as the tip feels it, to the contact in msg_.
+  void add_shaft(const collision::ShaftResult& s) {
+    if (!s.in_contact) return;
+    shaft_contacts_.fetch_add(1, std::memory_order_relaxed);
+    const Eigen::Vector3d d = get_xyz(msg_.deflection()) + s.deflection_at_tip_S;
+    set_xyz(msg_.deflection(), d);
+    set_xyz(msg_.velocity(), get_xyz(msg_.velocity()) + s.velocity_at_tip_S);
+    if (d.norm() > 0) set_xyz(msg_.normal(), d.normalized());
+    msg_.penetration_depth(d.norm());
+    msg_.in_contact(true);
   }
 
   void clear_contact(const Eigen::Vector3d& p_SoT_S) {
@@ -357,6 +418,11 @@ class CollisionComponent : public Component {
 
   std::string psm_;
   size_t publish_contacts_ = 16;
+  // The shaft (shaft_spheres > 0): the wrist's kinematics, query thread only after configure.
+  std::unique_ptr<robot::Model> wrist_model_;
+  std::unique_ptr<robot::Data> wrist_data_;
+  Eigen::VectorXd q_wrist_;
+  std::atomic<uint64_t> shaft_contacts_{0}, shaft_stale_{0};
   std::unique_ptr<collision::LiveScene> live_;
   collision::SceneLimits limits_;
   double max_tip_distance_m_ = 1, max_tip_speed_ = 3;
@@ -381,6 +447,7 @@ class CollisionComponent : public Component {
   std::unique_ptr<dds::Publisher<Scene>> scene_pub_;
   uint32_t scene_revision_ = 0;  // builder thread
   std::unique_ptr<dds::Subscription<TwistStamped>> cv_sub_;
+  std::unique_ptr<dds::Subscription<JointState>> js_sub_;  ///< shaft_spheres > 0 only
   std::unique_ptr<dds::Subscription<SceneMesh>> mesh_sub_;
   std::unique_ptr<dds::Subscription<PoseStamped>> pose_sub_;
   sem_t wake_query_;

@@ -48,6 +48,13 @@ inline std::unique_ptr<Component> start(const ComponentContext& c) {
   return comp;
 }
 
+/// A status value of the component's figures by key; "(no KEY)" if it is not reported.
+inline std::string value(const ComponentFigures& f, const std::string& key) {
+  for (const auto& [k, v] : f.values)
+    if (k == key) return v;
+  return "(no " + key + ")";
+}
+
 /// Polls `pred` every 5 ms until it holds or `timeout_s` passes; returns its last value.
 template <class Pred>
 bool wait_until(Pred pred, double timeout_s = 5.0) {

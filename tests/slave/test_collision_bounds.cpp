@@ -53,11 +53,7 @@ SceneMesh plate(const std::string& id, uint32_t revision, double z, double half 
   return m;
 }
 
-std::string value(const ComponentFigures& f, const std::string& key) {
-  for (const auto& [k, v] : f.values)
-    if (k == key) return v;
-  return "(no " + key + ")";
-}
+using test::value;
 
 /// Publishes PSM poses on /NS/psm_cp, one per call, each with a new stamp (1 ms apart).
 struct PoseSource {

@@ -3,7 +3,9 @@
 // pose carrying that pose's stamp, and a bad scene file named in the configuration error.
 #include <palpate/framework/component.hpp>
 #include <palpate/msgs.hpp>
+#include <palpate/framework/pose_msgs.hpp>
 #include <palpate/framework/stamp.hpp>
+#include <palpate/robot/robot_model.hpp>
 
 #include "component_test.hpp"
 
@@ -17,13 +19,15 @@ using namespace palpate;
 using PoseStamped = geometry_msgs::msg::dds_::PoseStamped_;
 using ContactState = palpate_msgs::msg::dds_::ContactState_;
 using SceneMesh = palpate_msgs::msg::dds_::SceneMesh_;
+using JointState = sensor_msgs::msg::dds_::JointState_;
 
 namespace {
 std::shared_ptr<dds::Participant> participant() { return test::participant(171); }  // this test's own domain
 std::shared_ptr<dds::QosConfig> qos() { return test::repo_qos(); }
-ComponentContext context(const std::string& ns, const std::string& params) {
+ComponentContext context(const std::string& ns, const std::string& params, bool shaft = false) {
   std::map<std::string, std::string> remap;
   for (const char* port : {"psm_cp", "psm_cv", "scene_mesh", "contact", "scene"}) remap[port] = "/" + ns + "/" + port;
+  if (shaft) remap["psm_js"] = "/" + ns + "/psm_js";  // a port only with shaft_spheres > 0
   return test::context(participant(), "palpate::Collision", params, remap);
 }
 /// A 100 × 100 mm grid in z = 0 of frame K, 5 mm edges.
@@ -189,4 +193,113 @@ TEST(CollisionComponent, ABadSceneFileIsAConfigurationErrorNamingIt) {
   }
   auto bad_strategy = create_component(context("CT3", "{scene: '', strategy: average}"));
   EXPECT_THROW(bad_strategy->configure(), std::exception);
+}
+
+using test::value;
+
+namespace {
+/// An axis-aligned box of half size h centred at c, as a SceneMesh part.
+SceneMesh box(const Eigen::Vector3d& c, double h) {
+  SceneMesh m;
+  m.id("rib");
+  m.revision(1);
+  m.header().frame_id("PSM1_base");
+  m.pose().orientation().w(1);
+  for (int i = 0; i < 8; ++i) {
+    geometry_msgs::msg::dds_::Point_ p;
+    p.x(c.x() + (i & 1 ? h : -h));
+    p.y(c.y() + (i & 2 ? h : -h));
+    p.z(c.z() + (i & 4 ? h : -h));
+    m.mesh().vertices().push_back(p);
+  }
+  const uint32_t q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& f : q) {
+    shape_msgs::msg::dds_::MeshTriangle_ t;
+    t.vertex_indices({f[0], f[1], f[2]});
+    m.mesh().triangles().push_back(t);
+    t.vertex_indices({f[0], f[2], f[3]});
+    m.mesh().triangles().push_back(t);
+  }
+  return m;
+}
+}  // namespace
+
+// Issue 12, the whole instrument: the PSM at its start pose (q_start of the shipped graphs),
+// a box beside the middle of its shaft, the tip in free space below it. With shaft spheres
+// the contact pushes the tool away from the box; the tip-only configuration of today reports
+// nothing on the same poses; joint states that stop leave the shaft out (shaft_stale).
+TEST(CollisionComponent, TheShaftAgainstARibPushesAwayWhereTheTipAloneFeelsNothing) {
+  const auto model = robot::Model::from_urdf_file(palpate::resolve_data_path("config/psm.urdf"), "PSM1_base", "PSM1_tool_tip");
+  const auto wrist_model = robot::Model::from_urdf_file(palpate::resolve_data_path("config/psm.urdf"), "PSM1_base", "PSM1_link4");
+  robot::Data data(model), wrist_data(wrist_model);
+  Eigen::VectorXd q(6), q4(4);
+  q << 0, 0, 0.12, 0, 0, 0;
+  q4 = q.head(4);
+  robot::forward_kinematics(model, data, q);
+  robot::forward_kinematics(wrist_model, wrist_data, q4);
+  const Eigen::Vector3d p_T = data.X_BT.translation(), p_W = wrist_data.X_BT.translation();
+  const Eigen::Vector3d u = p_W.normalized();
+  ASSERT_LT(u.cross(p_T).norm(), 1e-3) << "the tip is on the shaft's line at this pose";
+  // The box's face 5 mm from the shaft's axis, halfway down it, on a base axis across it.
+  int axis = 0;
+  for (int i = 1; i < 3; ++i)
+    if (std::abs(u(i)) < std::abs(u(axis))) axis = i;
+  ASSERT_LT(std::abs(u(axis)), 1e-6);
+  const Eigen::Vector3d e = Eigen::Vector3d::Unit(axis);
+  const double h = 0.01;
+  const Eigen::Vector3d centre = 0.5 * p_W + (0.005 + h) * e;
+
+  JointState js;
+  for (const char* n : {"yaw", "pitch", "insertion", "outer_roll", "outer_wrist_pitch", "outer_wrist_yaw"}) js.name().push_back(n);
+  js.position(std::vector<double>(q.data(), q.data() + q.size()));
+  PoseStamped pose;
+  pose.pose().position().x(p_T.x());
+  pose.pose().position().y(p_T.y());
+  pose.pose().position().z(p_T.z());
+  pose.pose().orientation().w(1);
+  // Runs one component on these poses; the newest contact once the box is in its scene.
+  const auto run = [&](const std::string& ns, const std::string& params, bool joints, ComponentFigures* figures) {
+    auto comp = create_component(context(ns, params, params.find("shaft_spheres") != std::string::npos));
+    comp->configure();
+    comp->activate();
+    dds::Publisher<PoseStamped> pose_pub(*participant(), "/" + ns + "/psm_cp", qos()->profile("loop"));
+    dds::Publisher<JointState> js_pub(*participant(), "/" + ns + "/psm_js", qos()->profile("loop"));
+    dds::Publisher<SceneMesh> meshes(*participant(), "/" + ns + "/scene_mesh", qos()->profile("scene"));
+    dds::Subscription<ContactState> contact(*participant(), "/" + ns + "/contact", qos()->profile("loop"));
+    EXPECT_TRUE(test::wait_until([&] { return meshes.matched() > 0 && pose_pub.matched() > 0; }, 10.0));
+    meshes.publish(box(centre, h));
+    EXPECT_TRUE(test::wait_until([&] { return value(comp->figures(), "scene_builds") == "1"; }, 10.0));
+    ContactState last;
+    for (int i = 0; i < 300; ++i) {
+      const int64_t now = dds::now_ns();
+      set_time(js.header().stamp(), now);
+      set_time(pose.header().stamp(), now);
+      if (joints) js_pub.publish(js);
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+      pose_pub.publish(pose);
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      if (const auto c = contact.latest(); c.sample) last = *c.sample;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1100));  // a status period
+    if (figures) *figures = comp->figures();
+    comp->deactivate();
+    return last;
+  };
+  const std::string shaft = "{scene: '', strategy: proxy, radius: 0.015, shaft_spheres: 12, shaft_radius: 0.006}";
+  ComponentFigures f;
+  const ContactState with_shaft = run("CT4", shaft, true, &f);
+  ASSERT_TRUE(with_shaft.in_contact()) << "no shaft contact; status " << f.last_error;
+  const Eigen::Vector3d d = get_xyz(with_shaft.deflection());
+  EXPECT_LT(d.dot(e), -0.0005) << "not pushing away from the rib: " << d.transpose();
+  EXPECT_LT((d - d.dot(e) * e).norm(), 0.2 * d.norm()) << d.transpose();
+  EXPECT_NEAR(get_xyz(with_shaft.normal()).dot(e), -1.0, 0.05);
+  EXPECT_NE(value(f, "shaft_contacts"), "0");
+  // Today's configuration, the tip only: nothing on the same poses.
+  const ContactState tip_only = run("CT5", "{scene: '', strategy: proxy, radius: 0.015}", true, nullptr);
+  EXPECT_FALSE(tip_only.in_contact()) << "the tip was meant to be in free space";
+  // No joint states: the wrist is unknown, the shaft is left out and counted.
+  ComponentFigures g;
+  const ContactState stale = run("CT6", shaft, false, &g);
+  EXPECT_FALSE(stale.in_contact());
+  EXPECT_NE(value(g, "shaft_stale"), "0");
 }

@@ -186,6 +186,7 @@ std::unique_ptr<Scene> LiveScene::build(bool* refitted) {
   }
   if (!scene->model) scene->model = std::make_shared<const SceneModel>(std::move(merged), options_.crease_deg);
   scene->query = std::make_unique<SprQuery>(*scene->model, options_.query);
+  if (options_.shaft.spheres > 0) scene->shaft = std::make_unique<ShaftQuery>(*scene->model, options_.shaft);
   for (const auto& [id, stamp] : stamps_) scene->stamp_ns = std::max(scene->stamp_ns, stamp);
   newest_ = scene->model;
   if (refitted) *refitted = refit;

@@ -23,6 +23,7 @@
 #pragma once
 
 #include <palpate/collision/mailbox.hpp>
+#include <palpate/collision/shaft_query.hpp>
 #include <palpate/collision/spr_query.hpp>
 #include <palpate/geometry/scene_io.hpp>
 
@@ -52,6 +53,7 @@ struct MeshUpdate {
 struct Scene {
   std::shared_ptr<const SceneModel> model;  ///< shared with the builder as the refit source
   std::unique_ptr<SprQuery> query;          ///< refers to *model (declared after it: freed first)
+  std::unique_ptr<ShaftQuery> shaft;        ///< likewise; null when the shaft has no spheres
   int64_t stamp_ns = 0;                     ///< newest stamp among the meshes it holds (0: none)
 };
 
@@ -76,6 +78,7 @@ std::string check_mesh_size(const SceneLimits& limits, size_t vertices, size_t t
 
 struct LiveSceneOptions {
   SprOptions query;
+  ShaftOptions shaft;      ///< spheres along the PSM shaft (0: the tip only)
   double crease_deg = 30;  ///< SceneModel's crease angle (deg)
   SceneLimits limits;
 };
@@ -135,6 +138,7 @@ class LiveScene {
   /// The scene to query now (never null; its query is null while the scene is empty).
   const Scene& current() const { return *current_; }
   SprQuery* query() { return current_->query.get(); }
+  ShaftQuery* shaft() { return current_->shaft.get(); }
   /// After a contact is out: takes a ready scene, if any and if the builder has freed the
   /// last one given back, and warms it with one query at (p_SoT_S, v_T_S).
   void stage(const Eigen::Vector3d& p_SoT_S, const Eigen::Vector3d& v_T_S);

@@ -281,8 +281,11 @@ def violations(r):
             out.append("gravity compensation not held")
     if r["process"] == "control" and not r["fade_s"] <= WATCHDOG_S + SLACK_S:
         out.append(f"watchdog zero after {r['fade_s'] * 1e3:.0f} ms")
-    if not (math.isfinite(r["resume_s"]) and r["resume_s"] < RESUME_BOUND_S):
-        out.append(f"not back within {RESUME_BOUND_S:.0f} s ({r['resume_s']:.1f})")
+    # The monitor's loss never stops the loop, so nothing has to come back (its rate while down
+    # is in the table); every other process's part of the loop must.
+    if r["process"] != "monitor" and not (math.isfinite(r.get("resume_s", float("nan"))) and
+                                          r["resume_s"] < RESUME_BOUND_S):
+        out.append(f"not back within {RESUME_BOUND_S:.0f} s ({r.get('resume_s', float('nan')):.1f})")
     # The jumps found before the re-engagement fixes: 3.36-4.40 N against 2.81-2.86 N before
     # the fault. A press on its own varies on this shared machine (3.14 against 2.87 N once in
     # a full ./tests/run, right after the three-host test; 2.86/2.86 in five runs alone).

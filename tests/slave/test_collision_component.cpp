@@ -303,3 +303,43 @@ TEST(CollisionComponent, TheShaftAgainstARibPushesAwayWhereTheTipAloneFeelsNothi
   EXPECT_FALSE(stale.in_contact());
   EXPECT_NE(value(g, "shaft_stale"), "0");
 }
+
+// Two PSMs share one scene (issue 12): meshes are placed in the scene frame W, and each
+// collision takes W's pose in its own PSM base S. W 20 mm above S: the plate at z_W = 0 is at
+// z_S = 0.02, so a tip at z_S = 0.03 is 5 mm into it (10 mm above, r = 15 mm), and the
+// contact comes out in S.
+TEST(CollisionComponent, MeshesArePlacedInTheSceneFrameGivenInThisPsmsBase) {
+  auto comp = create_component(context("CT7", "{scene: '', strategy: nearest, radius: 0.015, scene_xyz: [0, 0, 0.02]}"));
+  comp->configure();
+  comp->activate();
+  dds::Publisher<PoseStamped> pose(*participant(), "/CT7/psm_cp", qos()->profile("loop"));
+  dds::Publisher<SceneMesh> meshes(*participant(), "/CT7/scene_mesh", qos()->profile("scene"));
+  dds::Subscription<ContactState> contact(*participant(), "/CT7/contact", qos()->profile("loop"));
+  ASSERT_TRUE(test::wait_until([&] { return meshes.matched() > 0 && pose.matched() > 0; }, 10.0));
+  meshes.publish(plate(1, 0.0));
+  ASSERT_TRUE(test::wait_until([&] { return value(comp->figures(), "scene_builds") == "1"; }, 10.0));
+  PoseStamped p;
+  p.pose().orientation().w(1);
+  // The depth reported for a tip at z_S, from the 10th contact computed there: a new scene
+  // is swapped in at the pose after it was built, so the first ones may predate it.
+  const auto depth_at = [&](double z_S) {
+    p.pose().position().z(z_S);
+    double depth = -1;
+    int seen = 0;
+    for (int i = 0; i < 500 && seen < 10; ++i) {
+      set_time(p.header().stamp(), dds::now_ns());
+      pose.publish(p);
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      const auto c = contact.latest();
+      if (c.fresh && std::abs(c.sample->tool_tip().z() - z_S) < 1e-12) {
+        depth = c.sample->in_contact() ? c.sample->penetration_depth() : 0.0;
+        ++seen;
+      }
+    }
+    return depth;
+  };
+  EXPECT_NEAR(depth_at(0.030), 0.005, 1e-9);  // 10 mm above the plate where W puts it
+  EXPECT_EQ(depth_at(0.050), 0.0);            // 30 mm above it: free (in S, 50 mm up)
+  EXPECT_NEAR(depth_at(0.025), 0.010, 1e-9);
+  comp->deactivate();
+}

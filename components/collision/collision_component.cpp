@@ -11,6 +11,10 @@
 // joiner rebuilds the whole scene and sees removals) is re-announced when the parts change, at
 // most once a second.
 //
+// The scene frame W: scene files and SceneMesh poses place meshes in W, and `scene_xyz` /
+// `scene_rpy` give W's pose in this PSM's base S (default: W = S, one PSM). Two PSMs share one
+// scene by each taking its own X_SW (issue 12); every contact is in S.
+//
 // The shaft (docs/shaft_contact.md): with shaft_spheres > 0, a row of spheres on the PSM shaft
 // between the wrist and the RCM is queried with each pose as well, the wrist placed by the
 // newest /<psm>/measured_js through the PSM's URDF; what they touch is added to the contact's
@@ -84,6 +88,11 @@ class CollisionComponent : public Component {
     o.shaft.spacing = params().declare("shaft_spacing", 0.01, "m", 0.001, 0.1, "between shaft sphere centres");
     o.shaft.from_wrist = params().declare("shaft_from_wrist", 0.01, "m", 0, 0.3, "from the wrist to the first shaft sphere");
     const std::string psm_urdf = params().declare_path("psm_urdf", "config/psm.urdf", "URDF of the PSM (where its wrist is)");
+    const Eigen::Vector3d p_SoW_S = params().declare_vector3("scene_xyz", Eigen::Vector3d::Zero(), "m", -10, 10,
+                                                             "position of the scene frame W (scene files, SceneMesh poses) in S");
+    const Eigen::Vector3d rpy_SW = params().declare_vector3("scene_rpy", Eigen::Vector3d::Zero(), "rad", -7, 7,
+                                                            "orientation of W in S (roll, pitch, yaw)");
+    X_SW_ = geometry::pose_from_xyz_rpy(p_SoW_S, rpy_SW);
     if (o.shaft.spheres > 0) {
       try {  // the wrist: the outer wrist pitch axis, link 4's origin (docs/shaft_contact.md)
         wrist_model_ = std::make_unique<robot::Model>(robot::Model::from_urdf_file(psm_urdf, psm_ + "_base", psm_ + "_link4"));
@@ -135,6 +144,7 @@ class CollisionComponent : public Component {
     if (!scene.empty()) {
       try {
         parts = geometry::load_scene_file(scene, data_dir(), load);
+        for (geometry::ScenePart& p : parts) p.X_SK = X_SW_ * p.X_SK;  // the file places them in W
       } catch (const geometry::MeshError& e) {
         throw ParameterError(context().name + ": scene: " + e.what());
       }
@@ -369,6 +379,7 @@ class CollisionComponent : public Component {
       live_->reject(m.id(), collision::Rejection::malformed, "pose is not finite or not a unit quaternion");
       return;
     }
+    u.part.X_SK = X_SW_ * u.part.X_SK;  // the pose is X_WK
     // Before the copy: a refused mesh costs nothing more here (the live scene checks again,
     // with the rest of the scene).
     const std::string too_large =
@@ -417,6 +428,7 @@ class CollisionComponent : public Component {
 
 
   std::string psm_;
+  Eigen::Isometry3d X_SW_ = Eigen::Isometry3d::Identity();  ///< the scene frame in this PSM's base
   size_t publish_contacts_ = 16;
   // The shaft (shaft_spheres > 0): the wrist's kinematics, query thread only after configure.
   std::unique_ptr<robot::Model> wrist_model_;

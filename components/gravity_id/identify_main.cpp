@@ -1,7 +1,7 @@
 // palpate_identify_gravity: run the calibration procedure and write the gravity parameters.
 //
-//   palpate_identify_gravity [--out FILE] [--configs N] [--held-out M] [--seed S]
-//                            [--dds [--arm MTMR] [--backend B] [--domain D]]
+//   palpate_identify_gravity [--out FILE] [--arm MTMR|MTML] [--urdf FILE] [--configs N]
+//                            [--held-out M] [--seed S] [--dds [--backend B] [--domain D]]
 //
 // Without --dds: against the simulated MTM in lock step (deterministic, fast).
 // With --dds: against whatever publishes /<arm>/measured_js and accepts /<arm>/servo_jp —
@@ -24,7 +24,7 @@ using namespace palpate;
 using JointState = sensor_msgs::msg::dds_::JointState_;
 
 int main(int argc, char** argv) {
-  std::string out = "mtm_gravity.yaml", arm_name = "MTMR", backend;
+  std::string out = "mtm_gravity.yaml", arm_name = "MTMR", backend, urdf;
   size_t configs = 36, held_out = 12;
   unsigned seed = 21;
   bool use_dds = false;
@@ -36,13 +36,14 @@ int main(int argc, char** argv) {
   app.add_option("--held-out", held_out, "held-out configurations for the report")->check(CLI::NonNegativeNumber);
   app.add_option("--seed", seed, "random seed of the configurations");
   app.add_flag("--dds", use_dds, "calibrate over DDS (mtm_sim or a real dVRK MTM) instead of lock-step");
-  app.add_option("--arm", arm_name, "--dds: CRTK namespace of the arm");
+  app.add_option("--arm", arm_name, "CRTK namespace of the arm (MTMR, MTML): its URDF's link prefix, and its topics with --dds");
+  app.add_option("--urdf", urdf, "URDF of the arm (default: config/mtm.urdf for MTMR, config/mtml.urdf for MTML)");
   app.add_option("--backend", backend, "--dds: DDS vendor, fastdds | cyclonedds");
   app.add_option("--domain", domain, "--dds: DDS domain id (default: $PALPATE_DOMAIN_ID)")->check(CLI::Range(-1, 232));
   if (const auto status = palpate::parse_command_line(app, argc, argv)) return *status;
   try {
-    const robot::Model model = robot::Model::from_urdf_file(palpate::data_dir() + "/config/mtm.urdf",
-                                                            arm_name + "_base", arm_name + "_tool");
+    if (urdf.empty()) urdf = palpate::data_dir() + (arm_name == "MTML" ? "/config/mtml.urdf" : "/config/mtm.urdf");
+    const robot::Model model = robot::Model::from_urdf_file(urdf, arm_name + "_base", arm_name + "_tool");
     const int n = model.dof();
     gravity_id::ArmInterface arm;
     // Lock-step simulation.

@@ -11,9 +11,9 @@
 // joiner rebuilds the whole scene and sees removals) is re-announced when the parts change, at
 // most once a second.
 //
-// The scene frame W: scene files and SceneMesh poses place meshes in W, and `scene_xyz` /
-// `scene_rpy` give W's pose in this PSM's base S (default: W = S, one PSM). Two PSMs share one
-// scene by each taking its own X_SW (issue 12); every contact is in S.
+// The scene frame E: scene files and SceneMesh poses place meshes in E, and `scene_xyz` /
+// `scene_rpy` give E's pose in this PSM's base S (default: E = S, one PSM). Two PSMs share one
+// scene by each taking its own X_SE (issue 12); every contact is in S. (W is the wrist.)
 //
 // The shaft (docs/shaft_contact.md): with shaft_spheres > 0, a row of spheres on the PSM shaft
 // between the wrist and the RCM is queried with each pose as well, the wrist placed by the
@@ -88,11 +88,11 @@ class CollisionComponent : public Component {
     o.shaft.spacing = params().declare("shaft_spacing", 0.01, "m", 0.001, 0.1, "between shaft sphere centres");
     o.shaft.from_wrist = params().declare("shaft_from_wrist", 0.01, "m", 0, 0.3, "from the wrist to the first shaft sphere");
     const std::string psm_urdf = params().declare_path("psm_urdf", "config/psm.urdf", "URDF of the PSM (where its wrist is)");
-    const Eigen::Vector3d p_SoW_S = params().declare_vector3("scene_xyz", Eigen::Vector3d::Zero(), "m", -10, 10,
-                                                             "position of the scene frame W (scene files, SceneMesh poses) in S");
-    const Eigen::Vector3d rpy_SW = params().declare_vector3("scene_rpy", Eigen::Vector3d::Zero(), "rad", -7, 7,
-                                                            "orientation of W in S (roll, pitch, yaw)");
-    X_SW_ = geometry::pose_from_xyz_rpy(p_SoW_S, rpy_SW);
+    const Eigen::Vector3d p_SoE_S = params().declare_vector3("scene_xyz", Eigen::Vector3d::Zero(), "m", -10, 10,
+                                                             "position of the scene frame E (scene files, SceneMesh poses) in S");
+    const Eigen::Vector3d rpy_SE = params().declare_vector3("scene_rpy", Eigen::Vector3d::Zero(), "rad", -7, 7,
+                                                            "orientation of E in S (roll, pitch, yaw)");
+    X_SE_ = geometry::pose_from_xyz_rpy(p_SoE_S, rpy_SE);
     if (o.shaft.spheres > 0) {
       try {  // the wrist: the outer wrist pitch axis, link 4's origin (docs/shaft_contact.md)
         wrist_model_ = std::make_unique<robot::Model>(robot::Model::from_urdf_file(psm_urdf, psm_ + "_base", psm_ + "_link4"));
@@ -144,7 +144,7 @@ class CollisionComponent : public Component {
     if (!scene.empty()) {
       try {
         parts = geometry::load_scene_file(scene, data_dir(), load);
-        for (geometry::ScenePart& p : parts) p.X_SK = X_SW_ * p.X_SK;  // the file places them in W
+        for (geometry::ScenePart& p : parts) p.X_SK = X_SE_ * p.X_SK;  // the file places them in E
       } catch (const geometry::MeshError& e) {
         throw ParameterError(context().name + ": scene: " + e.what());
       }
@@ -379,7 +379,7 @@ class CollisionComponent : public Component {
       live_->reject(m.id(), collision::Rejection::malformed, "pose is not finite or not a unit quaternion");
       return;
     }
-    u.part.X_SK = X_SW_ * u.part.X_SK;  // the pose is X_WK
+    u.part.X_SK = X_SE_ * u.part.X_SK;  // the pose is X_EK
     // Before the copy: a refused mesh costs nothing more here (the live scene checks again,
     // with the rest of the scene).
     const std::string too_large =
@@ -428,7 +428,7 @@ class CollisionComponent : public Component {
 
 
   std::string psm_;
-  Eigen::Isometry3d X_SW_ = Eigen::Isometry3d::Identity();  ///< the scene frame in this PSM's base
+  Eigen::Isometry3d X_SE_ = Eigen::Isometry3d::Identity();  ///< the scene frame in this PSM's base
   size_t publish_contacts_ = 16;
   // The shaft (shaft_spheres > 0): the wrist's kinematics, query thread only after configure.
   std::unique_ptr<robot::Model> wrist_model_;

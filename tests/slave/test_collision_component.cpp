@@ -258,8 +258,9 @@ TEST(CollisionComponent, TheShaftAgainstARibPushesAwayWhereTheTipAloneFeelsNothi
   pose.pose().position().z(p_T.z());
   pose.pose().orientation().w(1);
   // Runs one component on these poses; the newest contact once the box is in its scene.
-  const auto run = [&](const std::string& ns, const std::string& params, bool joints, ComponentFigures* figures) {
-    auto comp = create_component(context(ns, params, params.find("shaft_spheres") != std::string::npos));
+  const auto run = [&](const std::string& ns, const std::string& params, bool shaft_port, bool joints,
+                       ComponentFigures* figures) {
+    auto comp = create_component(context(ns, params, shaft_port));
     comp->configure();
     comp->activate();
     dds::Publisher<PoseStamped> pose_pub(*participant(), "/" + ns + "/psm_cp", qos()->profile("loop"));
@@ -287,7 +288,7 @@ TEST(CollisionComponent, TheShaftAgainstARibPushesAwayWhereTheTipAloneFeelsNothi
   };
   const std::string shaft = "{scene: '', strategy: proxy, radius: 0.015, shaft_spheres: 12, shaft_radius: 0.006}";
   ComponentFigures f;
-  const ContactState with_shaft = run("CT4", shaft, true, &f);
+  const ContactState with_shaft = run("CT4", shaft, true, true, &f);
   ASSERT_TRUE(with_shaft.in_contact()) << "no shaft contact; status " << f.last_error;
   const Eigen::Vector3d d = get_xyz(with_shaft.deflection());
   EXPECT_LT(d.dot(e), -0.0005) << "not pushing away from the rib: " << d.transpose();
@@ -295,17 +296,17 @@ TEST(CollisionComponent, TheShaftAgainstARibPushesAwayWhereTheTipAloneFeelsNothi
   EXPECT_NEAR(get_xyz(with_shaft.normal()).dot(e), -1.0, 0.05);
   EXPECT_NE(value(f, "shaft_contacts"), "0");
   // Today's configuration, the tip only: nothing on the same poses.
-  const ContactState tip_only = run("CT5", "{scene: '', strategy: proxy, radius: 0.015}", true, nullptr);
+  const ContactState tip_only = run("CT5", "{scene: '', strategy: proxy, radius: 0.015}", false, true, nullptr);
   EXPECT_FALSE(tip_only.in_contact()) << "the tip was meant to be in free space";
   // No joint states: the wrist is unknown, the shaft is left out and counted.
   ComponentFigures g;
-  const ContactState stale = run("CT6", shaft, false, &g);
+  const ContactState stale = run("CT6", shaft, true, false, &g);
   EXPECT_FALSE(stale.in_contact());
   EXPECT_NE(value(g, "shaft_stale"), "0");
 }
 
-// Two PSMs share one scene (issue 12): meshes are placed in the scene frame W, and each
-// collision takes W's pose in its own PSM base S. W 20 mm above S: the plate at z_W = 0 is at
+// Two PSMs share one scene (issue 12): meshes are placed in the scene frame E, and each
+// collision takes E's pose in its own PSM base S. E 20 mm above S: the plate at z_E = 0 is at
 // z_S = 0.02, so a tip at z_S = 0.03 is 5 mm into it (10 mm above, r = 15 mm), and the
 // contact comes out in S.
 TEST(CollisionComponent, MeshesArePlacedInTheSceneFrameGivenInThisPsmsBase) {
@@ -338,7 +339,7 @@ TEST(CollisionComponent, MeshesArePlacedInTheSceneFrameGivenInThisPsmsBase) {
     }
     return depth;
   };
-  EXPECT_NEAR(depth_at(0.030), 0.005, 1e-9);  // 10 mm above the plate where W puts it
+  EXPECT_NEAR(depth_at(0.030), 0.005, 1e-9);  // 10 mm above the plate where E puts it
   EXPECT_EQ(depth_at(0.050), 0.0);            // 30 mm above it: free (in S, 50 mm up)
   EXPECT_NEAR(depth_at(0.025), 0.010, 1e-9);
   comp->deactivate();

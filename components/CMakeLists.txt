@@ -1,5 +1,6 @@
 # Libraries first, then components, then the container that links them all.
 add_subdirectory(base)
+add_subdirectory(security)
 add_subdirectory(dds)
 add_subdirectory(framework)
 add_subdirectory(geometry)

@@ -1,7 +1,7 @@
 find_package(CLI11 REQUIRED)
 add_executable(palpate palpate_cli.cpp)
 target_link_libraries(palpate PRIVATE palpate_dds palpate_msgs palpate_base CLI11::CLI11 yaml-cpp)
-target_link_libraries(palpate PRIVATE palpate_bag)
+target_link_libraries(palpate PRIVATE palpate_bag palpate_security_command)
 install(TARGETS palpate RUNTIME DESTINATION bin)
 
 # The monitor's run record (no DDS in it: fed from DDS or from a recording).

@@ -14,6 +14,7 @@
 #include <palpate/msgs.hpp>
 
 #include <palpate/bag/bag_command.hpp>
+#include <palpate/security/security_command.hpp>
 #include <palpate/base/command_line.hpp>
 #include <palpate/base/data_path.hpp>
 #include <palpate/dds/qos.hpp>
@@ -293,8 +294,10 @@ int main(int argc, char** argv) {
   pub->add_option("--qos-profile", a.qos_profile,
                   "a profile of config/qos.yaml (default: the topic's there, else its default profile)");
   bag::BagCommand bag_command(app);
+  security::SecurityCommand security_command(app);
   if (const auto status = palpate::parse_command_line(app, argc, argv)) return *status;
   if (bag_command.selected()) return bag_command.run(a.backend, a.domain);
+  if (security_command.selected()) return security_command.run();
   for (CLI::App* sub : topic->get_subcommands()) a.command = sub->get_name();
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);

@@ -12,6 +12,9 @@ dds::ParticipantOptions describe_participant_options(dds::ParticipantOptions opt
   options.domain_id = 232;  // the last valid id; no palpate graph or test uses it
   options.transport = dds::Transport::loopback;
   options.shared_memory = false;
+  // Unsecured: describing a graph is how its permissions are made (palpate security
+  // create-permissions), so it cannot need them.
+  options.enclave.clear();
   return options;
 }
 

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <mutex>
 
@@ -72,21 +73,32 @@ class DomainRegistry {
   void acquire(const ParticipantOptions& o) {
     std::lock_guard<std::mutex> lock(mutex_);
     auto& entry = domains_[o.domain_id];
-    if (entry.refs++ > 0 || o.transport != Transport::loopback) return;
-    const std::string xml =
-        "<CycloneDDS><Domain id=\"any\">"
-        "<General><Interfaces><NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
-        "<AllowMulticast>false</AllowMulticast></General>"
-        "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
-        "<MaxAutoParticipantIndex>" + std::to_string(o.max_participants_per_domain - 1) +
-        "</MaxAutoParticipantIndex>"
-        "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery>"
-        "</Domain></CycloneDDS>";
+    if (entry.refs++ > 0) {
+      if (entry.enclave != o.enclave) {
+        --entry.refs;
+        throw DdsError("Cyclone DDS secures a domain per process: domain " + std::to_string(o.domain_id) +
+                       " already runs with enclave '" + entry.enclave + "', not '" + o.enclave + "'");
+      }
+      return;
+    }
+    entry.enclave = o.enclave;
+    if (o.transport != Transport::loopback && o.enclave.empty()) return;
+    std::string xml = "<CycloneDDS><Domain id=\"any\">";
+    if (o.transport == Transport::loopback)
+      xml +=
+          "<General><Interfaces><NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
+          "<AllowMulticast>false</AllowMulticast></General>"
+          "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+          "<MaxAutoParticipantIndex>" + std::to_string(o.max_participants_per_domain - 1) +
+          "</MaxAutoParticipantIndex>"
+          "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery>";
+    if (!o.enclave.empty()) xml += security_xml(o.security_files);
+    xml += "</Domain></CycloneDDS>";
     const dds_entity_t d = dds_create_domain(static_cast<dds_domainid_t>(o.domain_id), xml.c_str());
     if (d < 0 && d != DDS_RETCODE_PRECONDITION_NOT_MET) {
       --entry.refs;
       throw DdsError("Cyclone DDS: cannot configure domain " + std::to_string(o.domain_id) +
-                     " for loopback: " + rc_text(d));
+                     ": " + rc_text(d));
     }
     entry.handle = d > 0 ? d : 0;
   }
@@ -104,7 +116,35 @@ class DomainRegistry {
   struct Entry {
     int refs = 0;
     dds_entity_t handle = 0;
+    std::string enclave;
   };
+  /// Cyclone's <Security> element: its built-in plugins (found without a path) on the files.
+  static std::string security_xml(const security::EnclaveFiles& f) {
+    auto uri = [](const std::string& path) {
+      return "file:" + xml_text(std::filesystem::absolute(path).string());
+    };
+    std::string x = "<Security><Authentication>";
+    x += "<IdentityCertificate>" + uri(f.cert) + "</IdentityCertificate>";
+    x += "<IdentityCA>" + uri(f.identity_ca) + "</IdentityCA>";
+    x += "<PrivateKey>" + uri(f.key) + "</PrivateKey>";
+    if (!f.key_password.empty()) x += "<Password>" + xml_text(f.key_password) + "</Password>";
+    x += "</Authentication><AccessControl>";
+    x += "<Governance>" + uri(f.governance) + "</Governance>";
+    x += "<PermissionsCA>" + uri(f.permissions_ca) + "</PermissionsCA>";
+    x += "<Permissions>" + uri(f.permissions) + "</Permissions>";
+    x += "</AccessControl></Security>";
+    return x;
+  }
+  static std::string xml_text(const std::string& s) {
+    std::string out;
+    for (char c : s) {
+      if (c == '&') out += "&amp;";
+      else if (c == '<') out += "&lt;";
+      else if (c == '>') out += "&gt;";
+      else out += c;
+    }
+    return out;
+  }
   std::mutex mutex_;
   std::map<int, Entry> domains_;
 };

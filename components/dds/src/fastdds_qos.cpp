@@ -4,6 +4,8 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
+#include <filesystem>
+
 namespace palpate::dds {
 
 eprosima::fastdds::dds::DomainParticipantQos fastdds_participant_qos(const ParticipantOptions& o) {
@@ -23,6 +25,24 @@ eprosima::fastdds::dds::DomainParticipantQos fastdds_participant_qos(const Parti
   }
   pqos.transport().user_transports.push_back(udp);
   if (o.shared_memory) pqos.transport().user_transports.push_back(std::make_shared<SharedMemTransportDescriptor>());
+  if (!o.enclave.empty()) {
+    // Fast DDS's built-in plugins, by the properties of the DDS-Security specification;
+    // it wants file URIs with absolute paths.
+    const security::EnclaveFiles& f = o.security_files;
+    auto uri = [](const std::string& path) { return "file://" + std::filesystem::absolute(path).string(); };
+    auto& props = pqos.properties().properties();
+    const std::string auth = "dds.sec.auth.builtin.PKI-DH.", access = "dds.sec.access.builtin.Access-Permissions.";
+    props.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+    props.emplace_back(auth + "identity_ca", uri(f.identity_ca));
+    props.emplace_back(auth + "identity_certificate", uri(f.cert));
+    props.emplace_back(auth + "private_key", uri(f.key));
+    if (!f.key_password.empty()) props.emplace_back(auth + "password", f.key_password);
+    props.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+    props.emplace_back(access + "permissions_ca", uri(f.permissions_ca));
+    props.emplace_back(access + "governance", uri(f.governance));
+    props.emplace_back(access + "permissions", uri(f.permissions));
+    props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  }
   return pqos;
 }
 

@@ -9,6 +9,8 @@
 #include <condition_variable>
 #include <cstdlib>
 #include <ctime>
+#include <filesystem>
+#include <iostream>
 #include <mutex>
 #include <thread>
 
@@ -89,6 +91,41 @@ const char* env(const char* name) {
 }
 }  // namespace
 
+namespace {
+/// ROS 2's security variables (SROS2), read the way rcl reads them.
+ParticipantOptions security_from_env(ParticipantOptions o) {
+  const char* enable = env("ROS_SECURITY_ENABLE");
+  if (!enable || std::string(enable) != "true") return o;
+  const std::string strategy = env("ROS_SECURITY_STRATEGY") ? env("ROS_SECURITY_STRATEGY") : "Enforce";
+  if (strategy != "Enforce" && strategy != "Permissive")
+    throw DdsError("ROS_SECURITY_STRATEGY='" + strategy + "': expected Enforce or Permissive");
+  const bool enforce = strategy == "Enforce";
+  const char* keystore = env("ROS_SECURITY_KEYSTORE");
+  if (const char* e = env("ROS_SECURITY_ENCLAVE_OVERRIDE")) o.enclave = e;
+  std::string missing;
+  if (!keystore) missing = "ROS_SECURITY_ENABLE=true but ROS_SECURITY_KEYSTORE is not set";
+  else if (o.enclave.empty()) missing = "ROS_SECURITY_ENABLE=true but no enclave (ROS_SECURITY_ENCLAVE_OVERRIDE) is set";
+  std::string dir;
+  if (missing.empty()) {
+    try {
+      dir = security::enclave_dir(std::filesystem::absolute(keystore).lexically_normal().string(), o.enclave);
+    } catch (const security::SecurityError& e) {
+      throw DdsError(std::string("ROS_SECURITY_ENCLAVE_OVERRIDE: ") + e.what());
+    }
+    if (!std::filesystem::is_directory(dir)) missing = "enclave " + o.enclave + ": no directory " + dir;
+  }
+  if (!missing.empty()) {
+    if (enforce) throw DdsError("DDS-Security (ROS_SECURITY_STRATEGY=Enforce): " + missing);
+    std::cerr << "palpate: warning: " << missing << "; running UNSECURED (ROS_SECURITY_STRATEGY=Permissive)\n";
+    o.enclave.clear();
+    return o;
+  }
+  o.security_files = security::enclave_files(dir);
+  if (const char* pw = env("PALPATE_SECURITY_KEY_PASSWORD")) o.security_files.key_password = pw;
+  return o;
+}
+}  // namespace
+
 ParticipantOptions options_from_env(ParticipantOptions o) {
   if (const char* b = env("PALPATE_DDS_BACKEND")) o.backend = parse_backend(b);
   // A ROS 2 user's shell settings carry over; palpate's own variables win.
@@ -108,7 +145,7 @@ ParticipantOptions options_from_env(ParticipantOptions o) {
     if ((only && std::string(only) == "1") || (range && std::string(range) == "LOCALHOST"))
       o.transport = Transport::loopback;
   }
-  return o;
+  return security_from_env(o);
 }
 
 std::string dds_topic_name(const std::string& ros_topic) {
@@ -148,6 +185,15 @@ int64_t steady_ns() {
 std::shared_ptr<Participant> Participant::create(const ParticipantOptions& options) {
   if (options.domain_id < 0 || options.domain_id > 232)
     throw DdsError("domain id " + std::to_string(options.domain_id) + " is outside [0, 232]");
+  if (!options.enclave.empty()) {
+    // Every file is read and checked before a vendor sees it: the vendors' own messages name
+    // neither the file nor the reason, and a participant that starts must start secured.
+    try {
+      security::check_enclave(options.security_files, static_cast<int64_t>(std::time(nullptr)));
+    } catch (const security::SecurityError& e) {
+      throw DdsError("DDS-Security, enclave " + options.enclave + ": " + e.what());
+    }
+  }
   switch (options.backend) {
     case Backend::fast_dds: return detail::make_fastdds_participant(options);
     case Backend::cyclone_dds: return detail::make_cyclone_participant(options);

@@ -13,6 +13,7 @@
 
 #include <palpate/dds/qos.hpp>
 #include <palpate/dds/type_support.hpp>
+#include <palpate/security/keystore.hpp>
 
 #include <atomic>
 #include <limits>
@@ -53,11 +54,22 @@ struct ParticipantOptions {
   bool shared_memory = false;
   /// Highest participant index probed on loopback (both vendors use port 7410 + 2·index).
   int max_participants_per_domain = 32;
+  /// DDS-Security (docs/security.md): authentication (PKI-DH), access control and AES-GCM
+  /// with the files of one enclave; `enclave` empty: unsecured. Participant::create checks
+  /// every file first (security::check_enclave) and throws DdsError naming a bad one.
+  /// Cyclone DDS secures a domain per process: every Cyclone participant of a process on one
+  /// domain has the same enclave.
+  std::string enclave;
+  security::EnclaveFiles security_files;
 };
 /// Options from the environment, over `base`: $PALPATE_DDS_BACKEND; the domain from
 /// $PALPATE_DOMAIN_ID, else $ROS_DOMAIN_ID; the transport from $PALPATE_TRANSPORT, else loopback
 /// if $ROS_LOCALHOST_ONLY=1 or $ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (a ROS 2 shell's
-/// settings carry over; palpate's own win). Throws DdsError naming a bad variable.
+/// settings carry over; palpate's own win). Security as SROS2 sets it: $ROS_SECURITY_ENABLE=true
+/// with $ROS_SECURITY_KEYSTORE and $ROS_SECURITY_ENCLAVE_OVERRIDE (else base.enclave) selects
+/// KEYSTORE/enclaves/<enclave>; $ROS_SECURITY_STRATEGY=Enforce (the default here) refuses to
+/// start without it, Permissive runs unsecured (with a warning) if the enclave is missing;
+/// $PALPATE_SECURITY_KEY_PASSWORD opens an encrypted key. Throws DdsError naming a bad variable.
 ParticipantOptions options_from_env(ParticipantOptions base = {});
 
 /// "/a/b" → "rt/a/b". Throws DdsError on a name ROS 2 would reject.

@@ -5,7 +5,7 @@ usage: closed_loop_graph.py [--scene FILE] [--strategy NAME] [--backend fastdds|
                             [--composed] [--sensed [--sensor camera|none]] [--domain N] [--radius M]
                             [--scenario FILE] [--monitor PROGRAM] [--processes a,b,..] [--qos T=P,..]
                             [--input-deadline S] [--arms 1|2] [--realtime] [--rate 500|1000] [--pin] [--shaft N]
-                            [--controller stiffness|impedance] [--out FILE]
+                            [--controller stiffness|impedance] [--secure KEYSTORE] [--out FILE]
 
 --backend mixed (default) puts mtm_sim, psm_sim and collision on Fast DDS and mtm_control and
 teleop on Cyclone DDS; --composed runs every component in one process (one participant). --sensed: the collision mesh comes from a simulated depth
@@ -27,6 +27,8 @@ CPU 1 (composed: a CPU per pair).
 --shaft N: N spheres along each PSM's shaft besides the tip's SPR (docs/shaft_contact.md).
 --controller impedance: mtm_control's impedance mode (the identified Coriolis and friction
 compensated, the handle's inertia shaped: docs/experiments/virtual_wall.md).
+--secure KEYSTORE: DDS-Security for every process (the graph's security:), the monitor and the
+recorder as observers; needs one vendor (--backend fastdds or cyclonedds: docs/security.md).
 """
 import argparse
 import json
@@ -307,6 +309,21 @@ def graph(scene, strategy, backend, composed, domain, radius, sensed=False, sens
     return out + sensing
 
 
+OBSERVERS = ("/palpate/monitor", "/palpate/recorder")
+
+
+def secure(text, keystore, backend):
+    """The graph secured: a security: block before its processes (each gets /palpate/<process>)."""
+    if backend == "mixed":
+        raise SystemExit("closed_loop_graph.py: --secure runs on one vendor (--backend fastdds or cyclonedds): "
+                         "secured Fast DDS <-> Cyclone DDS handshakes fail for some identity pairs (docs/security.md)")
+    block = ("# DDS-Security (docs/security.md): every process authenticated, access-controlled by the\n"
+             "# permissions made from its ports (palpate security create-permissions), encrypted.\n"
+             "security:\n  keystore: %s\n  observers: [%s]\n" % (keystore, ", ".join(OBSERVERS)))
+    at = text.index("\nprocesses:\n") + 1
+    return text[:at] + block + text[at:]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", default="config/scenes/default.yaml")
@@ -342,12 +359,16 @@ def main():
                          "(docs/shaft_contact.md; 0: the tip only)")
     ap.add_argument("--controller", default="stiffness", choices=["stiffness", "impedance"],
                     help="mtm_control's controller: the paper's stiffness control, or the impedance mode")
+    ap.add_argument("--secure", default=None, metavar="KEYSTORE",
+                    help="DDS-Security from KEYSTORE (palpate security create-keystore); one vendor only")
     ap.add_argument("--out", default="-")
     a = ap.parse_args()
     text = graph(a.scene, a.strategy, a.backend, a.composed, a.domain, a.radius, a.sensed, a.sensor, a.view,
                  a.scenario, a.monitor, a.processes.split(",") if a.processes else None,
                  dict(kv.split("=", 1) for kv in a.qos.split(",")) if a.qos else None, a.input_deadline, a.arms, a.realtime, a.rate, a.shaft, a.pin,
                  a.controller)
+    if a.secure:
+        text = secure(text, a.secure, a.backend)
     if a.out == "-":
         sys.stdout.write(text)
     else:

@@ -9,7 +9,8 @@ topic:
     {"graph": PATH,
      "topics": [{"topic", "ros_types", "dds_types", "producers", "consumers",
                  "qos": [{"profile", "endpoints"}]}],
-     "processes": [{"name", "kind": "components" | "command", "command"?}]}
+     "processes": [{"name", "kind": "components" | "command", "command"?, "enclave"?}],
+     "observers"?: [enclave, ...]}          (a secured graph's: enclaves that read every topic)
 
 An endpoint is "process/component.port"; the container's own writer (/palpate/status) is
 "process/container.status". A command process's ports are unknown: it is listed, not joined.
@@ -38,6 +39,9 @@ def ports_of_process(graph, name, container, spec_dir, environ=None):
         argv += ["--qos", graph["qos"]]
     env = dict(os.environ if environ is None else environ)
     env.update(p["env"])
+    # Describing is how a secured graph's permissions are made: it runs unsecured.
+    for k in [k for k in env if k.startswith("ROS_SECURITY_")]:
+        del env[k]
     try:
         r = subprocess.run(argv, stdin=subprocess.DEVNULL, capture_output=True, text=True,
                            env=env, timeout=PORTS_TIMEOUT_S)
@@ -53,7 +57,7 @@ def ports_of_process(graph, name, container, spec_dir, environ=None):
                           % (graph["graph"], name, e, r.stdout[:200]))
 
 
-def join_ports(graph_path, processes):
+def join_ports(graph_path, processes, security=None):
     """The description (module docstring) from [(process entry, --ports-json output or None)]."""
     topics = {}
 
@@ -91,8 +95,13 @@ def join_ports(graph_path, processes):
         entry = {"name": p["name"], "kind": "components" if "components" in p else "command"}
         if "command" in p:
             entry["command"] = p["command"]
+        if "enclave" in p:
+            entry["enclave"] = p["enclave"]
         listed.append(entry)
-    return {"graph": graph_path, "topics": list(topics.values()), "processes": listed}
+    out = {"graph": graph_path, "topics": list(topics.values()), "processes": listed}
+    if security is not None:
+        out["observers"] = security["observers"]
+    return out
 
 
 def describe_graph(graph, container, graph_path=None, environ=None):
@@ -105,7 +114,7 @@ def describe_graph(graph, container, graph_path=None, environ=None):
             if "components" in p:
                 ports = ports_of_process(graph, p["name"], container, spec_dir, environ)
             processes.append((p, ports))
-    return join_ports(graph_path or graph["graph"], processes)
+    return join_ports(graph_path or graph["graph"], processes, graph.get("security"))
 
 
 def _code(items):

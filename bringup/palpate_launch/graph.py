@@ -3,6 +3,9 @@ resolved part of each process that a container runs.
 
     domain: 7                     # DDS domain id (0..232); --domain overrides
     qos_file: config/qos.yaml     # optional; see locate.resolve_path
+    security:                     # optional: DDS-Security for every process (docs/security.md)
+      keystore: keystore          #   made by `palpate security create-keystore` (a path)
+      observers: [/palpate/monitor]   # optional: enclaves outside the graph that read all of it
     processes:
       - name: source              # unique, [A-Za-z0-9_-]+
         backend: fastdds          # fastdds | cyclonedds (optional)
@@ -14,6 +17,7 @@ resolved part of each process that a container runs.
           lock_memory: true       #   optional, default true: mlockall
           cpus: [1]               #   optional: CPU affinity
         qos_overrides: {/topic: profile}   # optional, this process's endpoints only
+        enclave: /palpate/source  # optional, with security: (default /palpate/<name>)
         components:
           - type: palpate::JointStateSource
             name: mtm_source
@@ -29,6 +33,12 @@ form of the graph the container reads:
     process: source
     components: [{type: ..., name: ..., parameters: {...}, remap: {...}}]
     qos_overrides: {/topic: profile}
+
+In a secured graph every process runs with ROS 2's security variables set (ROS_SECURITY_ENABLE,
+ROS_SECURITY_STRATEGY=Enforce, ROS_SECURITY_KEYSTORE, ROS_SECURITY_ENCLAVE_OVERRIDE = its
+enclave): a process whose enclave is missing or bad does not start, none runs unsecured. Its
+processes all use one vendor: secured Fast DDS <-> Cyclone DDS handshakes fail for some pairs of
+identities in these versions (docs/security.md).
 
 Errors are ConfigError("PATH: KEY: problem").
 """
@@ -47,9 +57,12 @@ RESTART_POLICIES = ("never", "on-failure", "always")
 DEFAULT_MAX_RESTARTS = 5
 DOMAIN_MIN, DOMAIN_MAX = 0, 232
 
-TOP_KEYS = ("domain", "qos_file", "processes")
+TOP_KEYS = ("domain", "qos_file", "security", "processes")
 PROCESS_KEYS = ("name", "backend", "restart", "max_restarts", "nice", "realtime", "components",
-                "command", "env", "qos_overrides")
+                "command", "env", "qos_overrides", "enclave")
+SECURITY_KEYS = ("keystore", "observers")
+ENCLAVE_RE = re.compile(r"(/[A-Za-z0-9_]+)+\Z")
+SECURED_DOMAIN_MAX = 230  # the governance's range: Cyclone DDS parses no domain id above 230
 REALTIME_KEYS = ("priority", "lock_memory", "cpus")
 COMPONENT_KEYS = ("type", "name", "parameters", "remap")
 SPEC_KEYS = ("process", "components", "qos_overrides")
@@ -171,6 +184,13 @@ def load_graph(path, cli_domain=None, cli_backend=None, environ=None, root=None,
         if not os.path.isfile(qos):
             fail("qos_file", "file not found: %s" % " nor ".join(tried))
 
+    security = None
+    if "security" in data:
+        security = _security(data["security"], fail, root, cwd)
+        if domain > SECURED_DOMAIN_MAX:
+            fail("security", "a secured graph runs on domains 0..%d (the governance's range), not %d"
+                 % (SECURED_DOMAIN_MAX, domain))
+
     if cli_backend is not None:
         default_backend = check_backend(cli_backend, "--backend")
     elif environ.get("PALPATE_DDS_BACKEND"):
@@ -230,6 +250,13 @@ def load_graph(path, cli_domain=None, cli_backend=None, environ=None, root=None,
 
         entry = {"name": name, "backend": backend, "restart": restart,
                  "max_restarts": max_restarts, "nice": nice, "env": {}}
+        if "enclave" in p:
+            if security is None:
+                fail(key + ".enclave", "an enclave needs the graph's 'security:' (keystore)")
+            if not isinstance(p["enclave"], str) or not ENCLAVE_RE.match(p["enclave"]):
+                fail(key + ".enclave", "expected an enclave path such as /palpate/mtm, got %r" % (p["enclave"],))
+        if security is not None:
+            entry["enclave"] = p.get("enclave", "/palpate/" + name.replace("-", "_"))
         if "realtime" in p:
             entry["realtime"] = _realtime(p["realtime"], key, name, fail, has_components, nice)
 
@@ -256,7 +283,44 @@ def load_graph(path, cli_domain=None, cli_backend=None, environ=None, root=None,
 
         result.append(entry)
 
-    return {"graph": graph_path, "domain": domain, "qos": qos, "processes": result}
+    if security is not None:
+        backends = sorted(set(p["backend"] for p in result))
+        if len(backends) > 1:
+            fail("security", "a secured graph runs on one DDS vendor, this one mixes %s: secured "
+                 "Fast DDS <-> Cyclone DDS handshakes fail for some pairs of identities in these "
+                 "versions (docs/security.md); set every process's backend to one of them"
+                 % " and ".join(backends))
+        for p in result:  # processes may share an enclave, as ROS 2 nodes may
+            for k, v in security_env(security, p["enclave"]).items():
+                p["env"].setdefault(k, v)
+
+    return {"graph": graph_path, "domain": domain, "qos": qos, "security": security,
+            "processes": result}
+
+
+def security_env(security, enclave):
+    """The environment a secured process runs with: ROS 2's (SROS2) security variables."""
+    return {"ROS_SECURITY_ENABLE": "true", "ROS_SECURITY_STRATEGY": "Enforce",
+            "ROS_SECURITY_KEYSTORE": security["keystore"], "ROS_SECURITY_ENCLAVE_OVERRIDE": enclave}
+
+
+def _security(sec, fail, root, cwd):
+    if not isinstance(sec, dict):
+        fail("security", "expected a mapping {keystore: DIR, observers: [ENCLAVE, ...]}, got %r" % (sec,))
+    for k in sec:
+        if k not in SECURITY_KEYS:
+            fail("security.%s" % k, "unknown key (allowed: %s)" % ", ".join(SECURITY_KEYS))
+    ks = sec.get("keystore")
+    if not _non_empty_string(ks):
+        fail("security.keystore", "expected the keystore's directory (palpate security create-keystore DIR)")
+    keystore, tried = locate.resolve_path(ks, root=root, cwd=cwd)
+    if not os.path.isfile(os.path.join(keystore, "public", "ca.cert.pem")):
+        fail("security.keystore", "no keystore at %s (make one: palpate security create-keystore %s, then "
+             "palpate security create-permissions %s GRAPH)" % (" nor ".join(tried), ks, ks))
+    observers = sec.get("observers", [])
+    if not isinstance(observers, list) or not all(isinstance(o, str) and ENCLAVE_RE.match(o) for o in observers):
+        fail("security.observers", "expected a list of enclave paths such as /palpate/monitor, got %r" % (observers,))
+    return {"keystore": os.path.abspath(keystore), "observers": list(observers)}
 
 
 def _realtime(rt, key, name, fail, has_components, nice):

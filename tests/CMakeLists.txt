@@ -181,3 +181,11 @@ add_test(NAME hostile.input
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/hostile/test_hostile_input.py
                  $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate_monitor> $<TARGET_FILE:hostile_publisher>)
 set_tests_properties(hostile.input PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# DDS-Security (issue 14): the closed loop secured on Fast DDS against five outsiders on its
+# domain (no identity, another CA, no permission, an expired certificate, forged permissions),
+# bad key material, and the vendor pairs secured (domains 100-102). Serial: it measures rates.
+add_test(NAME security.graph
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/security/test_security.py
+                 $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate>)
+set_tests_properties(security.graph PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

@@ -124,7 +124,7 @@ int topic_info(dds::Participant& p, const Args& a, const std::string& topic) {
 }
 
 int topic_echo(dds::Participant& p, const Args& a, const std::string& topic) {
-  const std::string type = discover_type(p, topic, a.wait_s);
+  const std::string type = a.type.empty() ? discover_type(p, topic, a.wait_s) : a.type;
   if (type.empty()) {
     std::cerr << "palpate: no endpoint on " << topic << " found\n";
     return 1;
@@ -282,6 +282,8 @@ int main(int argc, char** argv) {
     CLI::App* sub = topic->add_subcommand(name, help);
     sub->fallthrough();
     sub->add_option("TOPIC", a.topic, "ROS topic name, e.g. /MTMR/measured_js")->required();
+    if (name == "echo")
+      sub->add_option("TYPE", a.type, "its type, e.g. sensor_msgs/msg/JointState (default: from discovery)");
   }
   CLI::App* pub = topic->add_subcommand("pub", "publish a sample given as YAML fields (like ros2 topic pub)");
   pub->fallthrough();

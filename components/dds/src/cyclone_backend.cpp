@@ -264,7 +264,7 @@ class CycloneParticipant : public Participant {
     dds_delete_qos(q);
     if (w->writer < 0)
       throw DdsError("Cyclone DDS: cannot create a writer on " + ros_topic + " (QoS profile '" +
-                     qos.name + "'): " + rc_text(w->writer));
+                     qos.name + "'): " + rc_text(w->writer) + refusal_hint());
     return w;
   }
 
@@ -282,7 +282,7 @@ class CycloneParticipant : public Participant {
     dds_delete_qos(q);
     if (r->reader < 0)
       throw DdsError("Cyclone DDS: cannot create a reader on " + ros_topic + " (QoS profile '" +
-                     qos.name + "'): " + rc_text(r->reader));
+                     qos.name + "'): " + rc_text(r->reader) + refusal_hint());
     // Samples that arrived before the listener was attached (transient-local history).
     CycloneReader::on_data(r->reader, r.get());
     return r;
@@ -303,7 +303,7 @@ class CycloneParticipant : public Participant {
     if (t < 0) {
       ddsi_sertype_unref(st);
       throw DdsError("Cyclone DDS: cannot create topic " + ros_topic + " with type " +
-                     type.dds_name + ": " + rc_text(t));
+                     type.dds_name + ": " + rc_text(t) + refusal_hint());
     }
     return t;
   }

@@ -22,6 +22,7 @@
 #include <malloc.h>
 
 #include <atomic>
+#include <iostream>
 #include <chrono>
 #include <algorithm>
 #include <cmath>
@@ -204,7 +205,7 @@ class FastParticipant : public Participant, public fdds::DomainParticipantListen
     if (!w->writer) {
       release_topic(name);
       throw DdsError("Fast DDS: cannot create a writer on " + ros_topic + " (QoS profile '" +
-                     qos.name + "')");
+                     qos.name + "')" + refusal_hint());
     }
     record_local(EndpointInfo::Kind::writer, name, type.dds_name, w->writer->guid(), qos);
     FastParticipant* self = this;
@@ -256,7 +257,7 @@ class FastParticipant : public Participant, public fdds::DomainParticipantListen
       }
       release_topic(name);
       throw DdsError("Fast DDS: cannot create a reader on " + ros_topic + " (QoS profile '" +
-                     qos.name + "')");
+                     qos.name + "')" + refusal_hint());
     }
     record_local(EndpointInfo::Kind::reader, name, type.dds_name, r->reader->guid(), qos);
     r->release = [self, fr, name]() {
@@ -288,6 +289,22 @@ class FastParticipant : public Participant, public fdds::DomainParticipantListen
     for (const auto& kv : remote_)
       if (!local_.count(kv.first)) out.push_back(kv.second);
     return out;
+  }
+
+  // An unsecured participant in a secured graph hears the secured participants announce
+  // themselves (SPDP stays clear) and nothing else: say so once, with the reason, since the
+  // secured side drops it without a word (allow_unauthenticated_participants false).
+  void on_participant_discovery(fdds::DomainParticipant*, frtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    if (!options_.enclave.empty() || info.status != frtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT)
+      return;
+    const std::string auth = info.info.identity_token_.class_id();
+    if (auth.empty() || warned_secured_peer_.exchange(true)) return;
+    std::cerr << "palpate: warning: participant '" << info.info.m_participantName.to_string()
+              << "' on domain " << options_.domain_id << " requires DDS-Security authentication (" << auth
+              << "); this participant is unsecured, so the secured graph refuses it and it will receive "
+                 "nothing from it: run with ROS_SECURITY_ENABLE=true, ROS_SECURITY_KEYSTORE and an enclave "
+                 "(docs/security.md)"
+              << std::endl;
   }
 
   // Discovery of remote endpoints through the built-in SEDP topics.
@@ -518,7 +535,7 @@ class FastParticipant : public Participant, public fdds::DomainParticipantListen
       types_.insert(type.dds_name);
     }
     fdds::Topic* topic = participant_->create_topic(name, type.dds_name, fdds::TOPIC_QOS_DEFAULT);
-    if (!topic) throw DdsError("Fast DDS: cannot create topic " + name);
+    if (!topic) throw DdsError("Fast DDS: cannot create topic " + name + refusal_hint());
     topics_[name] = TopicRef{topic, &type, 1};
     return topic;
   }
@@ -543,6 +560,7 @@ class FastParticipant : public Participant, public fdds::DomainParticipantListen
   std::mutex entities_mutex_;
   mutable std::mutex graph_mutex_;
   fdds::DomainParticipant* participant_ = nullptr;
+  std::atomic<bool> warned_secured_peer_{false};
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, TopicRef> topics_;

@@ -163,7 +163,9 @@ std::string Parameters::declare_path(const std::string& name, const std::string&
 void Parameters::check_all_used() const {
   if (!values_ || !values_.IsMap()) return;
   for (const auto& kv : values_) {
-    const std::string key = kv.first.as<std::string>();
+    // A list, a mapping or null where a name belongs (`{}: 1`) is no parameter's name.
+    if (!kv.first.IsScalar()) throw ParameterError(owner_ + ": a parameter name must be a string");
+    const std::string key = kv.first.Scalar();
     if (!used_.count(key)) {
       std::string all;
       for (const auto& s : specs_) all += (all.empty() ? "" : ", ") + s.name;

@@ -61,6 +61,14 @@ TEST(Parameters, UnknownKeyIsReportedWithDeclaredOnes) {
   EXPECT_NE(e.find("declared: rate_hz"), std::string::npos) << e;
 }
 
+TEST(Parameters, AKeyThatIsNotANameIsAnError) {
+  // fuzz/regressions/parameters/map_as_key (found by fuzz_parameters): check_all_used read every
+  // key as a string, and a mapping as a key escaped as yaml-cpp's bad conversion.
+  Parameters p = from("{}:\n");
+  const std::string e = error_of([&] { p.check_all_used(); });
+  EXPECT_NE(e.find("T 'x': a parameter name must be a string"), std::string::npos) << e;
+}
+
 TEST(Parameters, ChoicesAndListSize) {
   Parameters p = from("{strategy: bogus, gains: [1, 2]}");
   EXPECT_NE(error_of([&] { p.declare_string("strategy", "nearest", "s", {"nearest", "proxy"}); }).find("not one of: nearest, proxy"), std::string::npos);

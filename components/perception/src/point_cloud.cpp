@@ -9,6 +9,7 @@
 #include <pcl/surface/gp3.h>
 #include <pcl/surface/organized_fast_mesh.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -294,6 +295,10 @@ geometry::TriangleMesh mesh_cloud(const pcl::PointCloud<pcl::PointXYZ>& in, cons
   geometry::TriangleMesh m = compact(*cloud, polys, organized ? o.max_edge_m : 0);
   st.clean_s = seconds_since(t0);
   if (m.triangles.empty()) throw CloudError("point cloud: meshing produced no triangles");
+  // Coincident or collinear points (a flat line of pixels) make only zero-area triangles, which
+  // the collision scene rejects; nothing is left, as with no triangles (found by fuzzing).
+  if (std::none_of(m.triangles.begin(), m.triangles.end(), [&](const Eigen::Vector3i& f) { return geometry::has_area(m, f); }))
+    throw CloudError("point cloud: meshing produced only degenerate (zero-area) triangles");
   return m;
 }
 

@@ -218,3 +218,29 @@ TEST(PointCloudMesh, UnorganizedCloudsMeshByGreedyProjection) {
   empty.push_back(pcl::PointXYZ(NAN, NAN, NAN));
   EXPECT_THROW(mesh_cloud(empty, o), CloudError);
 }
+
+TEST(PointCloudMesh, CollinearPointsAreAnErrorNotAMeshOfZeroAreaTriangles) {
+  // fuzz/regressions/point_cloud/collinear_2x2 (found by fuzz_point_cloud): a 2 × 2 organized
+  // cloud whose four points lie on one line. OrganizedFastMesh makes two triangles of zero area
+  // from it, which mesh_cloud returned; the collision scene then refused that mesh.
+  const float xyz[4][3] = {{0.000f, 0, 0.3f}, {0.001f, 0, 0.3f}, {0.002f, 0, 0.3f}, {0.003f, 0, 0.3f}};
+  CloudView v;
+  v.width = 2;
+  v.height = 2;
+  v.point_step = 12;
+  v.row_step = 24;
+  v.fields = {{"x", 0, FLOAT32, 1}, {"y", 4, FLOAT32, 1}, {"z", 8, FLOAT32, 1}};
+  v.data = reinterpret_cast<const uint8_t*>(xyz);
+  v.size = sizeof xyz;
+  pcl::PointCloud<pcl::PointXYZ> pts;
+  extract_xyz(v, check_layout(v), pts);
+  MeshingOptions o;
+  o.smooth_px = 0;
+  o.max_edge_m = 1.0;
+  try {
+    mesh_cloud(pts, o);
+    ADD_FAILURE() << "a mesh of zero-area triangles was returned";
+  } catch (const CloudError& e) {
+    EXPECT_NE(std::string(e.what()).find("degenerate"), std::string::npos) << e.what();
+  }
+}

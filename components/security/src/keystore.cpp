@@ -316,15 +316,19 @@ IdentityInfo check_enclave(const EnclaveFiles& f, int64_t now_s) {
     X509_STORE_CTX_init(ctx.get(), store.get(), cert.get(), nullptr);
     if (X509_verify_cert(ctx.get()) != 1) {
       const int err = X509_STORE_CTX_get_error(ctx.get());
+      // The certificate that failed: this identity's, or its CA's (a CA not valid yet, expired).
+      X509* bad = X509_STORE_CTX_get_current_cert(ctx.get());
+      if (!bad) bad = cert.get();
+      const std::string who = X509_cmp(bad, cert.get()) == 0 ? f.cert : f.identity_ca;
       std::string why = X509_verify_cert_error_string(err);
       if (err == X509_V_ERR_CERT_HAS_EXPIRED)
-        why = "expired on " + utc_text(asn1_time_s(X509_get0_notAfter(cert.get())), "%Y-%m-%d %H:%M:%S UTC");
+        why = "expired on " + utc_text(asn1_time_s(X509_get0_notAfter(bad)), "%Y-%m-%d %H:%M:%S UTC");
       else if (err == X509_V_ERR_CERT_NOT_YET_VALID)
-        why = "not valid before " + utc_text(asn1_time_s(X509_get0_notBefore(cert.get())), "%Y-%m-%d %H:%M:%S UTC");
+        why = "not valid before " + utc_text(asn1_time_s(X509_get0_notBefore(bad)), "%Y-%m-%d %H:%M:%S UTC");
       else if (err == X509_V_ERR_UNABLE_TO_GET_ISSUER_CERT_LOCALLY || err == X509_V_ERR_CERT_SIGNATURE_FAILURE)
         why = "not signed by " + f.identity_ca + " (" + why + ")";
       ERR_clear_error();
-      throw SecurityError(f.cert + ": " + why);
+      throw SecurityError(who + ": " + why);
     }
   }
   IdentityInfo info;
@@ -385,7 +389,7 @@ std::string governance_xml() {
       <enable_join_access_control>true</enable_join_access_control>
       <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
       <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
-      <rtps_protection_kind>SIGN</rtps_protection_kind>
+      <rtps_protection_kind>NONE</rtps_protection_kind>
       <topic_access_rules>
         <topic_rule>
           <topic_expression>*</topic_expression>
@@ -394,7 +398,7 @@ std::string governance_xml() {
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
           <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
-          <data_protection_kind>ENCRYPT</data_protection_kind>
+          <data_protection_kind>NONE</data_protection_kind>
         </topic_rule>
       </topic_access_rules>
     </domain_rule>

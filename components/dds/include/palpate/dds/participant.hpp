@@ -177,6 +177,12 @@ class Participant {
 
  protected:
   explicit Participant(const ParticipantOptions& options) : options_(options) {}
+  /// For an endpoint or topic the vendor refused: with DDS-Security, the likely reason.
+  std::string refusal_hint() const {
+    return options_.enclave.empty() ? std::string()
+                                    : " (DDS-Security: not in the permissions of enclave " + options_.enclave +
+                                          "? `palpate security check KEYSTORE " + options_.enclave + "` lists them)";
+  }
   ParticipantOptions options_;
 };
 

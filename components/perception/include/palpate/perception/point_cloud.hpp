@@ -118,7 +118,7 @@ struct StageTimes {
 
 /// Meshes a cloud in the sensor frame: organized → OrganizedFastMesh (triangles), else
 /// filters + normals + greedy projection. NaN vertices and the triangles that use them are
-/// removed. Throws CloudError if nothing is left.
+/// removed. Throws CloudError if nothing is left, or only zero-area triangles.
 geometry::TriangleMesh mesh_cloud(const pcl::PointCloud<pcl::PointXYZ>& cloud, const MeshingOptions& options,
                                    StageTimes* times = nullptr);
 

@@ -80,8 +80,12 @@ struct Grant {
 /// the certificate, and permissions.p7s signed by the keystore's CA.
 void write_permissions(const std::string& keystore, const std::string& enclave, const Grant& grant);
 
-/// The governance document palpate uses (domains 0..230, the most Cyclone DDS parses; authentication, access control,
-/// encrypted discovery, liveliness, metadata and data; signed RTPS messages).
+/// The governance document palpate uses (domains 0..230, the most Cyclone DDS parses):
+/// authentication, access control on every topic, discovery and liveliness encrypted, and each
+/// submessage encrypted (metadata ENCRYPT: the serialized sample travels inside it). Not
+/// SROS2's default (RTPS messages also signed, the payload encrypted a second time): on the
+/// closed loop that cost 20 % more CPU for no secrecy the submessage's AES-GCM does not
+/// already give (docs/security.md).
 std::string governance_xml();
 std::string permissions_xml(const std::string& subject, const std::string& grant_name, const Grant& grant,
                             int64_t not_before_s, int64_t not_after_s);

@@ -9,13 +9,18 @@
 // a ping publishes on <prefix>/ping, the pong republishes each sample on <prefix>/pong, and
 // the ping records send → reply. Both paths use best-effort, keep-last-1, volatile QoS, the
 // loopback transport, and the receive-thread callbacks of the vendor. Prints median, p99,
-// p99.9 in µs and palpate's overhead over raw for the median.
+// p99.9 in µs and palpate's overhead over raw for the median. Then the secured rows: palpate's
+// layer between two processes with DDS-Security (a keystore made for the run, the governance
+// of docs/security.md) against the same unsecured, and the cost for the median.
 #include <palpate/dds/participant.hpp>
 #include <palpate/msgs.hpp>
 
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 
+#include <palpate/security/keystore.hpp>
+
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <filesystem>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -250,7 +255,23 @@ struct Config {
   bool raw;
   bool inter;
   double rate_hz;  // 0: flat out
+  std::string enclave_dir = "";       // palpate path only: DDS-Security with this enclave's files
+  std::string pong_enclave_dir = "";  // and the pong's (a participant per identity: Cyclone refuses
+                                      // a remote participant with its own identity)
 };
+
+/// A participant of palpate's layer, secured with `enclave_dir`'s files if it is not empty.
+std::shared_ptr<palpate::dds::Participant> palpate_participant(palpate::dds::Backend backend, int domain,
+                                                              const std::string& enclave_dir) {
+  palpate::dds::ParticipantOptions o;
+  o.backend = backend;
+  o.domain_id = domain;
+  if (!enclave_dir.empty()) {
+    o.enclave = enclave_dir;  // (named in messages only)
+    o.security_files = palpate::security::enclave_files(enclave_dir);
+  }
+  return palpate::dds::Participant::create(o);
+}
 
 struct Result {
   double median_us = NAN, p99_us = NAN, p999_us = NAN;
@@ -344,17 +365,15 @@ std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop = true; }
 
 /// Child mode: run one pong until SIGTERM.
-int run_pong(palpate::dds::Backend backend, bool raw, int domain, const std::string& prefix) {
+int run_pong(palpate::dds::Backend backend, bool raw, int domain, const std::string& prefix,
+             const std::string& enclave_dir) {
   std::signal(SIGTERM, on_signal);
   std::signal(SIGINT, on_signal);
   auto wait = [] {
     while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   };
   if (!raw) {
-    palpate::dds::ParticipantOptions o;
-    o.backend = backend;
-    o.domain_id = domain;
-    auto p = palpate::dds::Participant::create(o);
+    auto p = palpate_participant(backend, domain, enclave_dir);
     PalpatePong pong(*p, prefix);
     wait();
   } else if (backend == palpate::dds::Backend::fast_dds) {
@@ -379,17 +398,15 @@ Result run_config(const Config& c, size_t samples, int domain, const std::string
     if (child == 0) {
       const std::string exe = self_exe();
       const std::string d = std::to_string(domain);
+      const std::string enclave = c.pong_enclave_dir.empty() ? "-" : c.pong_enclave_dir;
       execl(exe.c_str(), exe.c_str(), "--pong", palpate::dds::to_string(c.backend), c.raw ? "raw" : "palpate",
-            d.c_str(), prefix.c_str(), static_cast<char*>(nullptr));
+            d.c_str(), prefix.c_str(), enclave.c_str(), static_cast<char*>(nullptr));
       _exit(127);
     }
   }
   Result r;
   if (!c.raw) {
-    palpate::dds::ParticipantOptions o;
-    o.backend = c.backend;
-    o.domain_id = domain;
-    auto p = palpate::dds::Participant::create(o);
+    auto p = palpate_participant(c.backend, domain, c.enclave_dir);
     std::unique_ptr<PalpatePong> pong;
     if (!c.inter) pong = std::make_unique<PalpatePong>(*p, prefix);
     PalpatePing ping(*p, prefix);
@@ -419,11 +436,57 @@ Result run_config(const Config& c, size_t samples, int domain, const std::string
   return r;
 }
 
+/// The cost of DDS-Security: palpate's layer between two processes, unsecured and secured with
+/// the governance palpate makes (authentication, access control, every submessage encrypted),
+/// alternated (plain, secured, secured, plain) like the table above.
+bool secured_rows(size_t samples, int domain, const std::string& only) {
+  namespace fs = std::filesystem;
+  const std::string ks = (fs::temp_directory_path() / ("palpate_bench_keystore_" + std::to_string(getpid()))).string();
+  palpate::security::create_keystore(ks);
+  for (const char* name : {"/bench/ping", "/bench/pong"}) {
+    palpate::security::create_enclave(ks, name);
+    palpate::security::write_permissions(ks, name, {{"*"}, {"*"}});
+  }
+  const std::string ping = palpate::security::enclave_dir(ks, "/bench/ping");
+  const std::string pong = palpate::security::enclave_dir(ks, "/bench/pong");
+  std::printf("\nDDS-Security: palpate's layer between two processes, secured vs unsecured, µs\n");
+  std::printf("%-10s %-6s %-8s %-8s %9s %9s %9s %6s %10s\n", "backend", "place", "rate", "security", "median", "p99",
+              "p99.9", "lost", "cost");
+  bool ok = true;
+  int index = 0;
+  for (auto backend : {palpate::dds::Backend::fast_dds, palpate::dds::Backend::cyclone_dds}) {
+    if (!only.empty() && only != palpate::dds::to_string(backend)) continue;
+    for (double rate : {1000.0, 0.0}) {
+      Result plain, secure;
+      for (bool is_secure : {false, true, true, false}) {
+        const std::string prefix = "/benchsec" + std::to_string(getpid()) + "_" + std::to_string(index++);
+        const Result r = run_config({backend, false, true, rate, is_secure ? ping : "", is_secure ? pong : ""},
+                                    samples / 2, domain, prefix);
+        ok = ok && r.n > 0;
+        (is_secure ? secure : plain).add(r);
+      }
+      for (bool is_secure : {false, true}) {
+        const Result& r = is_secure ? secure : plain;
+        char cost[32] = "";
+        if (is_secure && plain.n > 0 && r.n > 0)
+          std::snprintf(cost, sizeof cost, "%+.1f%%", 100.0 * (r.median_us - plain.median_us) / plain.median_us);
+        std::printf("%-10s %-6s %-8s %-8s %9.1f %9.1f %9.1f %6zu %10s\n", palpate::dds::to_string(backend), "inter",
+                    rate > 0 ? "1kHz" : "flat", is_secure ? "secured" : "none", r.median_us, r.p99_us, r.p999_us, r.lost,
+                    cost);
+        std::fflush(stdout);
+      }
+    }
+  }
+  fs::remove_all(ks);
+  return ok;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc == 6 && std::string(argv[1]) == "--pong")
-    return run_pong(palpate::dds::parse_backend(argv[2]), std::string(argv[3]) == "raw", std::atoi(argv[4]), argv[5]);
+  if (argc == 7 && std::string(argv[1]) == "--pong")
+    return run_pong(palpate::dds::parse_backend(argv[2]), std::string(argv[3]) == "raw", std::atoi(argv[4]), argv[5],
+                    std::string(argv[6]) == "-" ? "" : argv[6]);
   size_t samples = 6000;
   int domain = 90;
   std::string only;
@@ -431,8 +494,13 @@ int main(int argc, char** argv) {
   CLI::App app{"palpate_latency_bench: JointState round trips through palpate's DDS layer vs the raw vendor APIs"};
   app.option_defaults()->always_capture_default();
   app.add_option("--samples", samples, "round trips per row (two runs of half, after a warm-up)")->check(CLI::PositiveNumber);
-  app.add_option("--domain", domain, "DDS domain of the benchmark")->check(CLI::Range(0, 232));
+  app.add_option("--domain", domain, "DDS domain of the benchmark (the secured rows: the next one)")
+      ->check(CLI::Range(0, 229));
   app.add_option("--only", only, "one backend only: fastdds | cyclonedds");
+  bool secured = true;
+  app.add_option("--secured", secured, "also the secured rows (DDS-Security, docs/security.md): palpate's layer "
+                                       "secured vs unsecured, inter-process")
+      ->capture_default_str();
   app.add_option("--config", single, "one run, no table: BACKEND:raw|palpate:intra|inter:flat|1khz (for callgrind)");
   if (const auto status = palpate::parse_command_line(app, argc, argv)) return *status;
   if (!single.empty()) {
@@ -486,5 +554,7 @@ int main(int argc, char** argv) {
       }
     }
   }
+  // On the next domain: the raw Cyclone rows configured this one for the process, unsecured.
+  if (secured) all_ok = secured_rows(samples, domain + 1, only) && all_ok;
   return all_ok ? 0 : 1;
 }

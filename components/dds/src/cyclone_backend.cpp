@@ -95,6 +95,13 @@ class DomainRegistry {
     if (!o.enclave.empty()) xml += security_xml(o.security_files);
     xml += "</Domain></CycloneDDS>";
     const dds_entity_t d = dds_create_domain(static_cast<dds_domainid_t>(o.domain_id), xml.c_str());
+    if (d == DDS_RETCODE_PRECONDITION_NOT_MET && !o.enclave.empty()) {
+      // The domain exists already (a participant made outside palpate's layer): it would run
+      // with that configuration, unsecured. Nothing starts half-secured.
+      --entry.refs;
+      throw DdsError("Cyclone DDS: domain " + std::to_string(o.domain_id) +
+                     " already exists in this process without DDS-Security; cannot secure enclave " + o.enclave);
+    }
     if (d < 0 && d != DDS_RETCODE_PRECONDITION_NOT_MET) {
       --entry.refs;
       throw DdsError("Cyclone DDS: cannot configure domain " + std::to_string(o.domain_id) +

@@ -94,8 +94,8 @@ void weld(TriangleMesh& m, double tol) {
     bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
   };
   struct Hash {
-    size_t operator()(const Key& k) const {
-      return std::hash<long long>()(k.x * 73856093LL ^ k.y * 19349663LL ^ k.z * 83492791LL);
+    size_t operator()(const Key& k) const {  // unsigned: wraps, where a signed product overflowed (UB)
+      return std::hash<uint64_t>()(uint64_t(k.x) * 73856093u ^ uint64_t(k.y) * 19349663u ^ uint64_t(k.z) * 83492791u);
     }
   };
   std::unordered_map<Key, int, Hash> index;
@@ -103,7 +103,9 @@ void weld(TriangleMesh& m, double tol) {
   std::vector<int> remap(m.vertices.size());
   for (size_t i = 0; i < m.vertices.size(); ++i) {
     const Eigen::Vector3d& v = m.vertices[i];
-    if (!v.allFinite()) {  // keep it: validate() names it
+    // Kept unwelded: a non-finite vertex (validate() names it), and one whose grid cell is past
+    // long long's range (llround's result is unspecified there: distinct vertices shared a cell).
+    if (!v.allFinite() || !((v / tol).cwiseAbs().maxCoeff() < 9e18)) {
       remap[i] = static_cast<int>(kept.size());
       kept.push_back(v);
       continue;

@@ -137,3 +137,20 @@ TEST(SceneIo, WeldMergesCoincidentVerticesOnly) {
   EXPECT_EQ(m.triangles[1](0), 1);
   EXPECT_EQ(m.triangles[1](2), 2);
 }
+
+TEST(SceneIo, FarVerticesAreNotWeldedIntoOneCell) {
+  // fuzz/regressions/mesh_file/far_vertices_stl (found by fuzz_mesh_file): a binary STL facet
+  // with vertices 1e30 m out. Their weld cells were past long long's range (llround gave the
+  // same cell to all of them, and the cell's hash overflowed a signed product); the facet
+  // collapsed into one degenerate triangle.
+  std::string stl = "palpate: one facet far out";
+  stl.resize(80, ' ');
+  const uint32_t facets = 1;
+  const float facet[12] = {0, 0, 1, 1e30f, 0, 0, 2e30f, 0, 0, 1e30f, 1e30f, 0};
+  stl.append(reinterpret_cast<const char*>(&facets), 4).append(reinterpret_cast<const char*>(facet), sizeof facet);
+  stl.append(2, '\0');
+  const TriangleMesh m = load_mesh_file(write_temp("far_vertices.stl", stl));
+  EXPECT_EQ(m.vertices.size(), 3u);
+  ASSERT_EQ(m.triangles.size(), 1u);
+  EXPECT_TRUE(has_area(m, m.triangles[0]));
+}

@@ -45,10 +45,13 @@ void check_pcd_header(const std::string& path) {
     if (line.empty() || line[0] == '#') continue;
     const std::string key = line.substr(0, line.find_first_of(" \t\r"));
     const std::string rest = line.size() > key.size() ? line.substr(key.size() + 1) : "";
-    fields |= key == "FIELDS" && !rest.empty();
-    size |= key == "SIZE" && !rest.empty();
-    type |= key == "TYPE" && !rest.empty();
-    width |= key == "WIDTH" && !rest.empty();
+    // Blanks are no value: "FIELDS " named no field, and PCL dereferenced the empty list
+    // (found by fuzzing).
+    const bool value = rest.find_first_not_of(" \t\r") != std::string::npos;
+    fields |= key == "FIELDS" && value;
+    size |= key == "SIZE" && value;
+    type |= key == "TYPE" && value;
+    width |= key == "WIDTH" && value;
     if (key == "DATA") {
       if (!fields || !size || !type || !width)
         throw CloudFileError("cloud file " + path + ": PCD header lacks " +

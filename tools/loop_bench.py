@@ -30,7 +30,10 @@ arms at the paper's 500 Hz (e.g. `multi-rt-500`), `-ports` the scene with two ri
 with the tip's SPR only, `-shaft` the same with 12 spheres along the shaft (the shaft's cost:
 `--configs multi-rt-ports,multi-rt-shaft`), `-pin` (with `-rt`) CPU affinity per process
 (tools/closed_loop_graph.py --pin: mtm, control, teleop on CPU 0, psm and collision on CPU 1;
-composed, a CPU per pair). Targets
+composed, a CPU per pair), `-fast` / `-cyclone` every process on Fast DDS / Cyclone DDS (the
+default mixes them), `-secure` that graph with DDS-Security (a keystore made for the run,
+permissions from its ports, the observer as /palpate/monitor: docs/security.md; e.g.
+`--configs multi-rt-fast,multi-rt-fast-secure,multi-rt-cyclone,multi-rt-cyclone-secure`). Targets
 (issue 12, this 2-core machine): contacts ≥ 999 composed and ≥ 995 multi-process per 1000
 poses, latency p99 ≤ 2.3 ms composed and ≤ 3 ms multi-process, worst window ≤ 5 ms, deadline
 misses < 0.1 %; the same with both pairs. Nothing else may run on the machine meanwhile
@@ -86,17 +89,30 @@ def figures(status, sfx, t0, t1):
 
 def run(container, monitor, config, arms, duration, warmup, domain, hop_trace=None):
     composed, rt, rate = config.startswith("composed"), "-rt" in config, 500 if "-500" in config else 1000
+    backend = "cyclonedds" if "-cyclone" in config else "fastdds" if ("-fast" in config or "-secure" in config) else "mixed"
     shaft, pin = "-shaft" in config, "-pin" in config
     ports = shaft or "-ports" in config
     scene = ["--scene", "config/scenes/port_ribs.yaml"] if ports else []
     scenario = "config/scenarios/shaft_rib.yaml" if ports else "config/scenarios/repeated_press.yaml"
     tmp = tempfile.mkdtemp(prefix=f"palpate_bench_{config}_{arms}_")
     graph = os.path.join(tmp, "graph.yaml")
+    cli = os.path.join(os.path.dirname(monitor), "palpate")
+    keystore = os.path.join(tmp, "keystore")
+    secure = ["--secure", keystore] if "-secure" in config else []
+    if secure:
+        subprocess.run([cli, "security", "create-keystore", keystore], check=True, capture_output=True)
     subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "tools", "closed_loop_graph.py"), "--domain", str(domain),
                     "--arms", str(arms), "--rate", str(rate), "--scenario", scenario, "--shaft", "12" if shaft else "0",
-                    "--out", graph] + scene +
+                    "--backend", backend, "--out", graph] + scene + secure +
                    (["--composed"] if composed else []) + (["--realtime"] if rt else []) + (["--pin"] if pin else []), check=True)
     env = dict(os.environ, PALPATE_DOMAIN_ID=str(domain))
+    if backend != "mixed":
+        env["PALPATE_DDS_BACKEND"] = backend
+    if secure:
+        subprocess.run([cli, "security", "create-permissions", keystore, graph, "--container", container], check=True,
+                       capture_output=True)
+        env.update(ROS_SECURITY_ENABLE="true", ROS_SECURITY_STRATEGY="Enforce", ROS_SECURITY_KEYSTORE=keystore,
+                   ROS_SECURITY_ENCLAVE_OVERRIDE="/palpate/monitor")
     # One observer is enough for the status (shared topic); it records pair 1's contacts too.
     obs = subprocess.Popen([monitor, "--out", os.path.join(tmp, "observer"), "--quiet", "--duration",
                             str(warmup + duration + 30)] + (["--pair", "MTMR_PSM1"] if arms == 2 else []),

@@ -36,7 +36,9 @@ form of the graph the container reads:
 
 In a secured graph every process runs with ROS 2's security variables set (ROS_SECURITY_ENABLE,
 ROS_SECURITY_STRATEGY=Enforce, ROS_SECURITY_KEYSTORE, ROS_SECURITY_ENCLAVE_OVERRIDE = its
-enclave): a process whose enclave is missing or bad does not start, none runs unsecured. Its
+enclave; its own env: may not set them): a palpate process whose enclave is missing or bad does
+not start, none runs unsecured (a command process that is not a palpate program and does not
+read these variables is not secured by them: create-permissions says so). Its
 processes all use one vendor: secured Fast DDS <-> Cyclone DDS handshakes fail for some pairs of
 identities in these versions (docs/security.md).
 
@@ -290,9 +292,12 @@ def load_graph(path, cli_domain=None, cli_backend=None, environ=None, root=None,
                  "Fast DDS <-> Cyclone DDS handshakes fail for some pairs of identities in these "
                  "versions (docs/security.md); set every process's backend to one of them"
                  % " and ".join(backends))
-        for p in result:  # processes may share an enclave, as ROS 2 nodes may
-            for k, v in security_env(security, p["enclave"]).items():
-                p["env"].setdefault(k, v)
+        for i, p in enumerate(result):  # processes may share an enclave, as ROS 2 nodes may
+            for k in p["env"]:
+                if k.startswith("ROS_SECURITY_"):
+                    fail("processes[%d].env.%s" % (i, k), "a secured graph sets the security variables itself "
+                         "(a process's own would let it run unsecured)")
+            p["env"].update(security_env(security, p["enclave"]))
 
     return {"graph": graph_path, "domain": domain, "qos": qos, "security": security,
             "processes": result}

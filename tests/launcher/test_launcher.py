@@ -654,6 +654,44 @@ class PackageTest(unittest.TestCase):
         path = self.touch("g.yaml", text=textwrap.dedent(text))
         return graph_mod.load_graph(path, environ={}, cwd=cwd or self.dir, root=root or self.dir)
 
+    # -- security: ------------------------------------------------------------
+    def test_a_secured_graph_sets_every_process_s_security_variables(self):
+        self.touch("ks", "public", "ca.cert.pem", text="x")
+        body = """\
+            security: {keystore: ks, observers: [/palpate/monitor]}
+            processes:
+              - {name: mtm, backend: fastdds, command: [/bin/true]}
+              - {name: control, backend: fastdds, enclave: /console/control, command: [/bin/true]}
+            """
+        g = self.graph(body)
+        self.assertEqual(g["security"], {"keystore": os.path.join(self.dir, "ks"), "observers": ["/palpate/monitor"]})
+        mtm, control = g["processes"]
+        self.assertEqual(mtm["env"]["ROS_SECURITY_ENCLAVE_OVERRIDE"], "/palpate/mtm")
+        self.assertEqual(control["env"]["ROS_SECURITY_ENCLAVE_OVERRIDE"], "/console/control")
+        for p in (mtm, control):
+            self.assertEqual((p["env"]["ROS_SECURITY_ENABLE"], p["env"]["ROS_SECURITY_STRATEGY"],
+                              p["env"]["ROS_SECURITY_KEYSTORE"]), ("true", "Enforce", os.path.join(self.dir, "ks")))
+        refusals = [
+            ("processes:\n  - {name: a, backend: fastdds, command: [/bin/true]}\n  - {name: b, backend: cyclonedds, command: [/bin/true]}\n",
+             "a secured graph runs on one DDS vendor, this one mixes cyclonedds and fastdds"),
+            ("processes:\n  - {name: a, command: [/bin/true], env: {ROS_SECURITY_ENABLE: 'false'}}\n",
+             "processes[0].env.ROS_SECURITY_ENABLE: a secured graph sets the security variables itself"),
+            ("domain: 231\nprocesses:\n  - {name: a, command: [/bin/true]}\n", "a secured graph runs on domains 0..230"),
+            ("processes:\n  - {name: a, enclave: palpate, command: [/bin/true]}\n", "expected an enclave path"),
+        ]
+        for tail, message in refusals:
+            with self.subTest(message=message):
+                with self.assertRaises(ConfigError) as raised:
+                    self.graph("security: {keystore: ks}\n" + tail)
+                self.assertIn(message, str(raised.exception))
+        with self.assertRaises(ConfigError) as raised:
+            self.graph("security: {keystore: nowhere}\nprocesses:\n  - {name: a, command: [/bin/true]}\n")
+        self.assertIn("no keystore at", str(raised.exception))
+        self.assertIn("palpate security create-keystore nowhere", str(raised.exception))
+        with self.assertRaises(ConfigError) as raised:  # an enclave needs the graph's security:
+            self.graph("processes:\n  - {name: a, enclave: /a, command: [/bin/true]}\n")
+        self.assertIn("an enclave needs the graph's 'security:'", str(raised.exception))
+
     # -- where things are ------------------------------------------------------
     def test_data_root_and_container_in_a_checkout(self):
         root = os.path.join(self.dir, "checkout")

@@ -157,7 +157,7 @@ class SecuredLoop(unittest.TestCase):
                                        "--duration", str(ATTEMPT_S)],
                                       ["topic", "echo", "/MTMR/measured_js", "sensor_msgs/msg/JointState",
                                        "--duration", str(ATTEMPT_S)],
-                                      ["topic", "echo", "/palpate/contact", "palpate_msgs/msg/Contact",
+                                      ["topic", "echo", "/palpate/contact", "palpate_msgs/msg/ContactState",
                                        "--duration", str(ATTEMPT_S)])]
                 cls.results[name] = [(p.wait(timeout=60),) + p.communicate() for p in procs]
                 time.sleep(1)
@@ -171,23 +171,37 @@ class SecuredLoop(unittest.TestCase):
         finally:
             stop_group(cls.launcher)
 
+    def grant(self, enclave):
+        xml = read(os.path.join(self.ks, "enclaves", "palpate", enclave, "permissions.xml"))
+        topics = lambda kind: set(re.findall(r"<topic>(.*?)</topic>", (re.findall(  # noqa: E731
+            r"<%s>(.*?)</%s>" % (kind, kind), xml, re.S) or [""])[0]))
+        return topics("publish"), topics("subscribe")
+
     def test_permissions_follow_the_ports(self):
-        # mtm_sim writes measured_js, measured_cp, its hand wrench and the container status;
-        # it reads servo_jf and the clutch... and nothing else of the 17 topics.
-        xml = read(os.path.join(self.ks, "enclaves", "palpate", "mtm", "permissions.xml"))
-        publish = re.search(r"<publish>(.*?)</publish>", xml, re.S).group(1)
-        subscribe = re.search(r"<subscribe>(.*?)</subscribe>", xml, re.S).group(1)
-        self.assertIn("rt/MTMR/measured_js", publish)
-        self.assertIn("rt/MTMR/servo_jf", subscribe)
-        self.assertNotIn("rt/MTMR/servo_jf", publish)
-        control = read(os.path.join(self.ks, "enclaves", "palpate", "control", "permissions.xml"))
-        self.assertIn("<topic>rt/MTMR/servo_jf</topic>", re.search(r"<publish>(.*?)</publish>", control, re.S).group(1))
-        teleop = read(os.path.join(self.ks, "enclaves", "palpate", "teleop", "permissions.xml"))
-        self.assertNotIn("rt/MTMR/servo_jf", teleop)
+        # From the components' ports as designed (docs/slave_side.md, master_side.md), by hand:
+        # mtm_sim writes the arm's state, its hand's force and the container status, and reads
+        # the effort and position commands; mtm_control writes the command and the wrench it
+        # renders. Exactly these: a grant any wider fails.
+        status = "rt/palpate/status"
+        self.assertEqual(self.grant("mtm"), ({"rt/MTMR/measured_js", "rt/MTMR/measured_cp", "rt/MTMR/sim/hand_wrench",
+                                              status}, {"rt/MTMR/servo_jf", "rt/MTMR/servo_jp"}))
+        self.assertEqual(self.grant("control"), ({"rt/MTMR/servo_jf", "rt/palpate/haptic_wrench", status},
+                                                 {"rt/MTMR/measured_js", "rt/palpate/contact"}))
+        for process in ("teleop", "psm", "collision"):
+            self.assertNotIn("rt/MTMR/servo_jf", self.grant(process)[0], process)
+        publish, subscribe = self.grant("monitor")  # an observer: reads, writes nothing
+        self.assertEqual(publish, set())
+        self.assertIn("rt/palpate/contact", subscribe)
 
     def test_outsiders_receive_nothing(self):
         for name, (pub, echo_js, echo_contact) in self.results.items():
             with self.subTest(outsider=name):
+                for echo in (echo_js, echo_contact):
+                    if name == "noperm":  # its own participant refuses to make the reader
+                        self.assertNotEqual(echo[0], 0)
+                        self.assertIn("not in the permissions of enclave /outsider/noperm", echo[2])
+                    else:  # it ran, subscribed, and heard nothing
+                        self.assertEqual(echo[0], 0, echo[2])
                 self.assertEqual(samples(echo_js[1]), [], "%s read the arm's state" % name)
                 self.assertNotIn("in_contact", echo_contact[1], "%s read the contact" % name)
 

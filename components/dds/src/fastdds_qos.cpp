@@ -2,6 +2,7 @@
 
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/config.h>
 #include <fastrtps/utils/IPLocator.h>
 
 #include <filesystem>
@@ -26,6 +27,9 @@ eprosima::fastdds::dds::DomainParticipantQos fastdds_participant_qos(const Parti
   pqos.transport().user_transports.push_back(udp);
   if (o.shared_memory) pqos.transport().user_transports.push_back(std::make_shared<SharedMemTransportDescriptor>());
   if (!o.enclave.empty()) {
+#if !HAVE_SECURITY
+    throw DdsError("DDS-Security, enclave " + o.enclave + ": this Fast DDS is built without security");
+#endif
     // Fast DDS's built-in plugins, by the properties of the DDS-Security specification;
     // it wants file URIs with absolute paths.
     const security::EnclaveFiles& f = o.security_files;

@@ -95,6 +95,9 @@ namespace {
 /// ROS 2's security variables (SROS2), read the way rcl reads them.
 ParticipantOptions security_from_env(ParticipantOptions o) {
   const char* enable = env("ROS_SECURITY_ENABLE");
+  if (enable && std::string(enable) != "true" && std::string(enable) != "false")
+    std::cerr << "palpate: warning: ROS_SECURITY_ENABLE='" << enable
+              << "' is not 'true': running unsecured (as ROS 2 does)\n";
   if (!enable || std::string(enable) != "true") return o;
   const std::string strategy = env("ROS_SECURITY_STRATEGY") ? env("ROS_SECURITY_STRATEGY") : "Enforce";
   if (strategy != "Enforce" && strategy != "Permissive")
@@ -186,6 +189,9 @@ std::shared_ptr<Participant> Participant::create(const ParticipantOptions& optio
   if (options.domain_id < 0 || options.domain_id > 232)
     throw DdsError("domain id " + std::to_string(options.domain_id) + " is outside [0, 232]");
   if (!options.enclave.empty()) {
+    if (options.domain_id > 230)
+      throw DdsError("DDS-Security, enclave " + options.enclave + ": domain " + std::to_string(options.domain_id) +
+                     " is outside the governance's domains 0..230 (the most Cyclone DDS parses)");
     // Every file is read and checked before a vendor sees it: the vendors' own messages name
     // neither the file nor the reason, and a participant that starts must start secured.
     try {

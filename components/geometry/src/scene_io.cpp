@@ -144,9 +144,14 @@ std::vector<ScenePart> load_scene_file(const std::string& path, const std::strin
     throw MeshError(path + ": cannot read scene file (" + e.what() + ")");
   }
   const auto fail = [&](const std::string& what) { throw MeshError(path + ": " + what); };
+  // A list or a mapping used as a key (`? {id: a}`) is named, not yaml-cpp's bad conversion.
+  const auto key_of = [&](const YAML::Node& key, const std::string& where) {
+    if (!key.IsScalar()) fail(where + "a key that is not a name");
+    return key.Scalar();
+  };
   if (!doc.IsMap()) fail("expected a map with key 'meshes'");
   for (const auto& kv : doc)
-    if (kv.first.as<std::string>() != "meshes") fail("unknown key '" + kv.first.as<std::string>() + "'");
+    if (const std::string k = key_of(kv.first, ""); k != "meshes") fail("unknown key '" + k + "'");
   const YAML::Node list = doc["meshes"];
   if (!list || !list.IsSequence()) fail("'meshes' must be a list");
   std::vector<ScenePart> parts;
@@ -156,7 +161,7 @@ std::vector<ScenePart> load_scene_file(const std::string& path, const std::strin
     const std::string where = "meshes[" + std::to_string(i) + "]";
     if (!e.IsMap()) fail(where + " must be a map");
     for (const auto& kv : e) {
-      const std::string k = kv.first.as<std::string>();
+      const std::string k = key_of(kv.first, where + ": ");
       if (k != "id" && k != "file" && k != "xyz" && k != "rpy" && k != "scale")
         fail(where + ": unknown key '" + k + "' (expected id, file, xyz, rpy, scale)");
     }

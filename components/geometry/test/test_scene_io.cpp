@@ -126,6 +126,11 @@ TEST(SceneIo, BadSceneFilesAreNamedErrors) {
                     "nothere.stl: no such mesh file");
   expect_mesh_error([&] { load_scene_file(write_temp("s7.yaml", "meshes:\n  - id: a\n    file: " + obj + "\n    xyz: [0, x, 0]\n"), kRoot); },
                     "meshes[0]");
+  // fuzz/regressions/scene_file/mapping_as_key (found by fuzz_scene_file): a mapping as a key
+  // escaped as yaml-cpp's bad conversion, naming neither the file nor the key.
+  expect_mesh_error([&] { load_scene_file(write_temp("s8.yaml", "? id: organ\n"), kRoot); }, "s8.yaml: a key that is not a name");
+  expect_mesh_error([&] { load_scene_file(write_temp("s9.yaml", "meshes:\n  - {? [a]: 1, id: a, file: " + obj + "}\n"), kRoot); },
+                    "s9.yaml: meshes[0]: a key that is not a name");
 }
 
 TEST(SceneIo, WeldMergesCoincidentVerticesOnly) {

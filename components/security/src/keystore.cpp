@@ -10,6 +10,10 @@
 #include <openssl/x509v3.h>
 #include <tinyxml2.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cstring>
@@ -52,6 +56,7 @@ std::string openssl_reason() {
 std::string read_file(const std::string& path, const std::string& role) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw SecurityError(path + ": missing (the enclave's " + role + ")");
+  if (!fs::is_regular_file(path, ec)) throw SecurityError(path + ": not a file (the enclave's " + role + ")");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw SecurityError(path + ": cannot be read (" + std::strerror(errno) + ")");
   std::ostringstream s;
@@ -59,14 +64,24 @@ std::string read_file(const std::string& path, const std::string& role) {
   return s.str();
 }
 
+/// A secret (a private key) is created 0600 and never through a symlink, so no other user can
+/// read it at any moment; the rest 0644.
 void write_file(const std::string& path, const std::string& text, bool secret = false) {
   fs::create_directories(fs::path(path).parent_path());
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw SecurityError(path + ": cannot be written (" + std::strerror(errno) + ")");
-  out << text;
-  out.close();
-  if (!out) throw SecurityError(path + ": cannot be written");
-  if (secret) fs::permissions(path, fs::perms::owner_read | fs::perms::owner_write, fs::perm_options::replace);
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, secret ? 0600 : 0644);
+  if (fd < 0) throw SecurityError(path + ": cannot be written (" + std::strerror(errno) + ")");
+  if (secret) ::fchmod(fd, 0600);  // an existing file keeps its mode through O_TRUNC
+  size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n <= 0) {
+      const int e = errno;
+      ::close(fd);
+      throw SecurityError(path + ": cannot be written (" + std::strerror(e) + ")");
+    }
+    done += static_cast<size_t>(n);
+  }
+  if (::close(fd) != 0) throw SecurityError(path + ": cannot be written (" + std::strerror(errno) + ")");
 }
 
 Bio mem_bio(const std::string& text) {
@@ -121,7 +136,7 @@ std::string utc_text(int64_t t_s, const char* format) {
 
 int64_t asn1_time_s(const ASN1_TIME* t) {
   std::tm tm{};
-  ASN1_TIME_to_tm(t, &tm);
+  if (ASN1_TIME_to_tm(t, &tm) != 1) return 0;
   return static_cast<int64_t>(timegm(&tm));
 }
 
@@ -450,13 +465,15 @@ std::string smime_sign(const std::string& text, const std::string& signer_cert_f
   if (!p7) throw SecurityError("cannot sign with " + signer_cert_file + ": " + openssl_reason());
   Bio out(BIO_new(BIO_s_mem()));
   if (SMIME_write_PKCS7(out.get(), p7.get(), in.get(), flags) != 1)
-    throw SecurityError("cannot write the S/MIME document: " + openssl_reason());
+    throw SecurityError("cannot sign with " + signer_cert_file + " (S/MIME): " + openssl_reason());
   return bio_text(out.get());
 }
 
 void create_keystore(const std::string& keystore) {
   if (fs::exists(ca_cert_path(keystore)))
     throw SecurityError(keystore + ": already a keystore (" + ca_cert_path(keystore) + " exists)");
+  fs::create_directories(keystore + "/private");
+  fs::permissions(keystore + "/private", fs::perms::owner_all, fs::perm_options::replace);
   Key ca_key = new_key();
   Cert ca = make_cert(ca_key.get(), "palpate CA", true, nullptr, nullptr, 0, 3650);
   const std::string cert = cert_pem(ca.get()), key = key_pem(ca_key.get(), "");
@@ -486,8 +503,10 @@ void create_enclave(const std::string& keystore, const std::string& enclave, con
 void write_permissions(const std::string& keystore, const std::string& enclave, const Grant& grant) {
   const std::string dir = enclave_dir(keystore, enclave);
   Cert cert = load_cert(dir + "/cert.pem", "identity certificate (create the enclave first)");
+  // A day before the certificate: Fast DDS reads the grant's times as local time (mktime),
+  // so on a host west of UTC a grant starting with the certificate would not be valid yet.
   const std::string xml = permissions_xml(subject_of(cert.get()), enclave, grant,
-                                          asn1_time_s(X509_get0_notBefore(cert.get())),
+                                          asn1_time_s(X509_get0_notBefore(cert.get())) - kDay_s,
                                           asn1_time_s(X509_get0_notAfter(cert.get())));
   write_file(dir + "/permissions.xml", xml);
   write_file(dir + "/permissions.p7s", smime_sign(xml, ca_cert_path(keystore), ca_key_path(keystore)));

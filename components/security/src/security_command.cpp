@@ -81,7 +81,12 @@ int SecurityCommand::create_permissions() {
   if (!container_.empty()) argv.insert(argv.end(), {"--container", container_});
   const auto [out, status] = run_capture(argv);
   if (status != 0) throw SecurityError(graph_ + ": the launcher cannot describe the graph (exit " + std::to_string(status) + ")");
-  const auto description = nlohmann::json::parse(out);
+  nlohmann::json description;
+  try {
+    description = nlohmann::json::parse(out);
+  } catch (const std::exception& e) {
+    throw SecurityError(graph_ + ": the launcher's description is not JSON (" + e.what() + ")");
+  }
   // Endpoints are "process/component.port": a process's grant is what its endpoints touch.
   std::map<std::string, std::set<std::string>> publish, subscribe;
   for (const auto& t : description["topics"]) {
@@ -93,7 +98,9 @@ int SecurityCommand::create_permissions() {
         (std::string(role) == "producers" ? publish : subscribe)[process].insert(dds_topic);
       }
   }
-  int made = 0;
+  // One grant per enclave: processes that share one get the union of their ports; observers
+  // (the monitor, the recorder) read every topic of the graph and write none.
+  std::map<std::string, std::pair<std::set<std::string>, std::set<std::string>>> grants;
   for (const auto& p : description["processes"]) {
     const std::string process = p["name"].get<std::string>();
     const std::string enclave = p.value("enclave", "/palpate/" + process);
@@ -102,28 +109,22 @@ int SecurityCommand::create_permissions() {
                 << "no permissions are made for it (enclave " << enclave << ": write its grant by hand)\n";
       continue;
     }
-    const std::string dir = enclave_dir(dir_, enclave);
-    if (!std::filesystem::exists(dir + "/cert.pem")) {
-      create_enclave(dir_, enclave);
-      ++made;
-    }
-    Grant g;
-    g.publish.assign(publish[process].begin(), publish[process].end());
-    g.subscribe.assign(subscribe[process].begin(), subscribe[process].end());
-    write_permissions(dir_, enclave, g);
-    std::cout << enclave << ": publish " << g.publish.size() << ", subscribe " << g.subscribe.size() << " topics\n";
+    grants[enclave].first.insert(publish[process].begin(), publish[process].end());
+    grants[enclave].second.insert(subscribe[process].begin(), subscribe[process].end());
   }
-  // Observers (the monitor, the recorder): read every topic of the graph, write none.
-  for (const auto& o : description.value("observers", nlohmann::json::array())) {
-    const std::string enclave = o.get<std::string>();
+  for (const auto& o : description.value("observers", nlohmann::json::array()))
+    for (const auto& t : description["topics"]) grants[o.get<std::string>()].second.insert("rt" + t["topic"].get<std::string>());
+  int made = 0;
+  for (const auto& [enclave, topics] : grants) {
     if (!std::filesystem::exists(enclave_dir(dir_, enclave) + "/cert.pem")) {
       create_enclave(dir_, enclave);
       ++made;
     }
     Grant g;
-    for (const auto& t : description["topics"]) g.subscribe.push_back("rt" + t["topic"].get<std::string>());
+    g.publish.assign(topics.first.begin(), topics.first.end());
+    g.subscribe.assign(topics.second.begin(), topics.second.end());
     write_permissions(dir_, enclave, g);
-    std::cout << enclave << ": observer, subscribe " << g.subscribe.size() << " topics\n";
+    std::cout << enclave << ": publish " << g.publish.size() << ", subscribe " << g.subscribe.size() << " topics\n";
   }
   std::cout << "permissions written in " << dir_ << "/enclaves (" << made << " new enclaves)\n";
   return 0;
@@ -162,8 +163,11 @@ int SecurityCommand::run() {
     EnclaveFiles f = enclave_files(enclave_dir(dir_, name_));
     if (const char* pw = std::getenv("PALPATE_SECURITY_KEY_PASSWORD")) f.key_password = pw;
     const IdentityInfo info = check_enclave(f, static_cast<int64_t>(std::time(nullptr)));
-    std::cout << "ok: " << info.subject << ", publish " << info.publish.size() << ", subscribe "
-              << info.subscribe.size() << " topics\n";
+    std::cout << "ok: " << info.subject << "\n  publish:";
+    for (const auto& t : info.publish) std::cout << " " << t;
+    std::cout << "\n  subscribe:";
+    for (const auto& t : info.subscribe) std::cout << " " << t;
+    std::cout << "\n";
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "palpate security: error: " << e.what() << "\n";

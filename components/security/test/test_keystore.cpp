@@ -59,6 +59,11 @@ TEST_F(Keystore, HasSros2sLayoutAndOpensslAcceptsIt) {
   for (const char* f : {"cert.pem", "key.pem", "identity_ca.cert.pem", "permissions_ca.cert.pem", "governance.p7s",
                         "permissions.xml", "permissions.p7s"})
     EXPECT_TRUE(fs::exists(dir + "/" + f)) << f;
+  // Private keys are the owner's alone, from the moment they exist.
+  EXPECT_EQ(fs::status(dir + "/key.pem").permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
+  EXPECT_EQ(fs::status(ks + "/private/ca.key.pem").permissions() & fs::perms::all,
+            fs::perms::owner_read | fs::perms::owner_write);
+  EXPECT_EQ(fs::status(ks + "/private").permissions() & fs::perms::all, fs::perms::owner_all);
   EXPECT_EQ(sh("openssl verify -CAfile " + ks + "/public/ca.cert.pem " + dir + "/cert.pem"), 0);
   for (const char* doc : {"governance.p7s", "permissions.p7s"})
     EXPECT_EQ(sh("openssl smime -verify -text -CAfile " + ks + "/public/ca.cert.pem -in " + dir + "/" + doc), 0) << doc;

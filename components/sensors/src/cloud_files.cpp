@@ -10,6 +10,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <vector>
 
 namespace palpate::sensors {
 namespace fs = std::filesystem;
@@ -35,33 +39,74 @@ void check_ply_header(const std::string& path) {
 }
 
 // PCL 1.13's PCDReader dereferences a field list it never found: an empty file, or one
-// without a FIELDS line, is a SIGSEGV inside PCL (found by the tests). So the header is
-// checked here first: the keys PCL needs, up to a DATA line it knows.
+// without a FIELDS line, is a SIGSEGV inside PCL (found by the tests), and so is a header whose
+// first line is no PCD key ("X", or blanks; found by fuzzing). And it allocates the data the
+// header declares before reading any: "COUNT 1 99999999999 1" in a 300-byte file took it past
+// 2 GB (found by fuzzing). So the header is checked here first: PCD's keys only, those PCL
+// needs, one SIZE (1, 2, 4 or 8), TYPE and COUNT per field, up to a DATA line it knows, and a
+// declared size the body can hold (binary: every byte; ascii: two characters a value at least;
+// binary_compressed: LZF expands at most ~100 times).
 void check_pcd_header(const std::string& path) {
+  static const std::set<std::string> keys = {"VERSION", "FIELDS", "SIZE", "TYPE", "COUNT",
+                                             "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
+  const auto fail = [&](const std::string& what) { throw CloudFileError("cloud file " + path + ": " + what); };
+  const auto tokens = [](const std::string& text) {
+    std::istringstream ss(text);
+    std::vector<std::string> out;
+    for (std::string t; ss >> t;) out.push_back(t);
+    return out;
+  };
+  const auto number = [&](const std::string& t, const std::string& key) {
+    if (t.empty() || t.size() > 12 || t.find_first_not_of("0123456789") != std::string::npos)
+      fail("PCD " + key + " '" + t.substr(0, 32) + "' is not a count");
+    return std::stoull(t);
+  };
   std::ifstream in(path, std::ios::binary);
   std::string line;
-  bool fields = false, size = false, type = false, width = false;
+  std::map<std::string, std::vector<std::string>> header;
   for (int n = 0; n < 1000 && std::getline(in, line); ++n) {
     if (line.empty() || line[0] == '#') continue;
     const std::string key = line.substr(0, line.find_first_of(" \t\r"));
-    const std::string rest = line.size() > key.size() ? line.substr(key.size() + 1) : "";
-    // Blanks are no value: "FIELDS " named no field, and PCL dereferenced the empty list
-    // (found by fuzzing).
-    const bool value = rest.find_first_not_of(" \t\r") != std::string::npos;
-    fields |= key == "FIELDS" && value;
-    size |= key == "SIZE" && value;
-    type |= key == "TYPE" && value;
-    width |= key == "WIDTH" && value;
-    if (key == "DATA") {
-      if (!fields || !size || !type || !width)
-        throw CloudFileError("cloud file " + path + ": PCD header lacks " +
-                             std::string(!fields ? "FIELDS" : !size ? "SIZE" : !type ? "TYPE" : "WIDTH"));
-      if (rest.rfind("ascii", 0) != 0 && rest.rfind("binary", 0) != 0)
-        throw CloudFileError("cloud file " + path + ": PCD DATA '" + rest + "' is not ascii, binary or binary_compressed");
-      return;
+    if (!keys.count(key))
+      fail("not a PCD file (header line " + std::to_string(n + 1) + " has no PCD key: '" + key.substr(0, 32) + "')");
+    // Blanks are no value: "FIELDS " named no field, and PCL dereferenced the empty list.
+    if (key != "DATA") header[key] = tokens(line.substr(key.size()));
+    if (key != "DATA") continue;
+    for (const char* needed : {"FIELDS", "SIZE", "TYPE", "WIDTH"})
+      if (header[needed].empty()) fail(std::string("PCD header lacks ") + needed);
+    const std::string data = tokens(line.substr(key.size())).empty() ? "" : tokens(line.substr(key.size()))[0];
+    if (data != "ascii" && data != "binary" && data != "binary_compressed")
+      fail("PCD DATA '" + line.substr(key.size()) + "' is not ascii, binary or binary_compressed");
+    const size_t fields = header["FIELDS"].size();
+    if (header["COUNT"].empty()) header["COUNT"].assign(fields, "1");
+    for (const char* per_field : {"SIZE", "TYPE", "COUNT"})
+      if (header[per_field].size() != fields)
+        fail("PCD " + std::string(per_field) + " has " + std::to_string(header[per_field].size()) + " entries for " +
+             std::to_string(fields) + " FIELDS");
+    uint64_t point_step = 0, values = 0;
+    for (size_t i = 0; i < fields; ++i) {
+      const uint64_t size = number(header["SIZE"][i], "SIZE"), count = number(header["COUNT"][i], "COUNT");
+      if (size != 1 && size != 2 && size != 4 && size != 8) fail("PCD SIZE " + header["SIZE"][i] + " is not 1, 2, 4 or 8");
+      point_step += size * count;  // ≤ 8 × 10^12 per field: no overflow below 10^6 fields
+      values += count;
     }
+    const uint64_t width = number(header["WIDTH"][0], "WIDTH");
+    const uint64_t height = header["HEIGHT"].empty() ? 1 : number(header["HEIGHT"][0], "HEIGHT");
+    const std::streampos body_start = in.tellg();
+    in.seekg(0, std::ios::end);
+    const long double body = body_start < 0 ? 0.0L : static_cast<long double>(in.tellg() - body_start);
+    const long double points = static_cast<long double>(width) * height;
+    const long double declared = points * point_step;
+    const bool fits = data == "binary" ? declared <= body
+                    : data == "ascii"  ? points * values * 2 <= body + 1
+                                       : declared <= 100 * body;
+    if (!fits)
+      fail("PCD header declares " + std::to_string(width) + " x " + std::to_string(height) + " points of " +
+           std::to_string(point_step) + " bytes, more than its " + std::to_string(static_cast<uint64_t>(body)) +
+           "-byte " + data + " body holds");
+    return;
   }
-  throw CloudFileError("cloud file " + path + ": not a PCD file (no header ending in a DATA line)");
+  fail("not a PCD file (no header ending in a DATA line)");
 }
 }  // namespace
 

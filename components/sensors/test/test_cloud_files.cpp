@@ -149,6 +149,27 @@ TEST(CloudFiles, BrokenFilesAreNamedErrors) {
   const std::string nox = error_of(d.file("nox.pcd"));
   EXPECT_NE(nox.find("nox.pcd"), std::string::npos);
   EXPECT_NE(nox.find("'x'"), std::string::npos) << nox;
+  // Found by fuzz_cloud_file (the same inputs are fuzz/regressions/cloud_file/*_pcd): PCL 1.13
+  // SIGSEGVs on a header whose first line is no PCD key, and allocates what COUNT declares
+  // before it reads the body (the third took it past 2 GB from 195 bytes).
+  write(d.file("nokey.pcd"), std::string("V\nFIELDS z\nSIZE \x01\x00\nTYPE F \nWIDTH 6\nDATA binary", 46));
+  EXPECT_NE(error_of(d.file("nokey.pcd")).find("nokey.pcd: not a PCD file (header line 1 has no PCD key: 'V')"),
+            std::string::npos);
+  write(d.file("blank.pcd"), std::string("E\nFIELDS  \nSIZE \xff\nTYPE \x12\nWIDTH \x00" "4\nDATA binary", 45));
+  EXPECT_NE(error_of(d.file("blank.pcd")).find("blank.pcd: not a PCD file"), std::string::npos);
+  write(d.file("count.pcd"),
+        std::string("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 99999999999999999999999999991 1\nWIDTH 2\n"
+                    "HEIGHT 2\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 4\nDATA ascii\n0 0 0.3\n0.01 0 0N3\n0 0.01 0.3\nna- na\x8b\xdfn"
+                    "\x01\x00\x00\x00" "Fan\n", 195));
+  EXPECT_NE(error_of(d.file("count.pcd")).find("count.pcd: PCD COUNT '99999999999999999999999999991' is not a count"),
+            std::string::npos);
+  write(d.file("large.pcd"),
+        "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 4000000000 1\nWIDTH 2\nHEIGHT 2\nPOINTS 4\n"
+        "DATA ascii\n0 0 0.3\n0.01 0 0.3\n");
+  EXPECT_NE(error_of(d.file("large.pcd")).find("large.pcd: PCD header declares 2 x 2 points of 16000000008 bytes"),
+            std::string::npos);
+  write(d.file("fields.pcd"), "VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nDATA ascii\n1 2 3\n");
+  EXPECT_NE(error_of(d.file("fields.pcd")).find("PCD SIZE has 2 entries for 3 FIELDS"), std::string::npos);
   EXPECT_THROW(sensors::save_cloud_file(d.file("bad.pcd"), xyz, 9, 8), sensors::CloudFileError);
   EXPECT_THROW(sensors::save_cloud_file(d.file("bad.obj"), xyz, 8, 8), sensors::CloudFileError);
 }

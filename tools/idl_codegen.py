@@ -203,6 +203,8 @@ def main():
         h.append(f'template <> struct TypeNames<::{name}> {{')
         h.append(f'  static constexpr const char* dds = "{name}";')
         h.append(f'  static constexpr const char* ros = "{ros}";')
+        h.append(f"  /// False if a string in the sample holds a NUL (type_support's deserialize refuses it).")
+        h.append(f"  static bool strings_without_nul(const ::{name}& sample);")
         h.append("};")
     h.append("}  // namespace palpate::dds")
     h.append("namespace palpate::msgs {")
@@ -391,6 +393,27 @@ def main():
             c.extend(member_fill(*m, idx))
         c.append("}")
 
+    c.append("}  // namespace palpate::msgs")
+    c.append("namespace palpate::dds {")
+    for name, members in structs:
+        c.append(f"bool TypeNames<::{name}>::strings_without_nul(const ::{name}& sample) {{")
+        checks = []
+        for kind, typ, mname, _ in members:
+            if typ == "string":
+                test = "{v}.find('\\0') != std::string::npos"
+            elif typ in PRIMITIVES:
+                continue
+            else:
+                test = f"!TypeNames<::{typ}>::strings_without_nul({{v}})"
+            if kind == "one":
+                checks.append(f"  if ({test.format(v=f'sample.{mname}()')}) return false;")
+            else:
+                checks.append(f"  for (const auto& v : sample.{mname}()) if ({test.format(v='v')}) return false;")
+        c.extend(checks if checks else ["  (void)sample;"])
+        c.append("  return true;")
+        c.append("}")
+    c.append("}  // namespace palpate::dds")
+    c.append("namespace palpate::msgs {")
     c.append("const std::vector<palpate::dds::TypeEntry>& all_types() {")
     c.append("  static const std::vector<palpate::dds::TypeEntry> types = {")
     for name, _ in structs:

@@ -77,6 +77,9 @@ class _StrictLoader(yaml.SafeLoader):
 
 
 def _construct_mapping(loader, node, deep=False):
+    if not isinstance(node, yaml.MappingNode):  # a !!map tag on a scalar or a list
+        raise yaml.constructor.ConstructorError(
+            None, None, "expected a mapping node, but found %s" % node.id, node.start_mark)
     seen = {}
     for key_node, _ in node.value:
         if not isinstance(key_node, yaml.ScalarNode) or key_node.tag == "tag:yaml.org,2002:merge":

@@ -8,13 +8,20 @@
 namespace palpate {
 namespace {
 
+/// A mapping key or a value that must be a string; a list or a mapping there is named, not a
+/// yaml-cpp conversion error without the file.
+std::string scalar(const YAML::Node& n, const std::string& what) {
+  if (!n.IsScalar()) throw std::runtime_error(what + " must be a string");
+  return n.Scalar();
+}
+
 std::map<std::string, std::string> string_map(const YAML::Node& n, const std::string& where) {
   std::map<std::string, std::string> out;
   if (!n || n.IsNull()) return out;
   if (!n.IsMap()) throw std::runtime_error(where + " must be a mapping");
   for (const auto& kv : n) {
-    if (!kv.second.IsScalar()) throw std::runtime_error(where + "." + kv.first.as<std::string>() + " must be a string");
-    out[kv.first.as<std::string>()] = kv.second.as<std::string>();
+    const std::string key = scalar(kv.first, where + ": a key");
+    out[key] = scalar(kv.second, where + "." + key);
   }
   return out;
 }
@@ -31,7 +38,7 @@ ProcessSpec load_process_spec(const std::string& path) {
   const std::string where = path + ": ";
   if (!root.IsMap()) throw std::runtime_error(where + "a process spec is a mapping");
   for (const auto& kv : root) {
-    const std::string k = kv.first.as<std::string>();
+    const std::string k = scalar(kv.first, where + "a key");
     if (k != "process" && k != "components" && k != "qos_overrides")
       throw std::runtime_error(where + "unknown key '" + k + "' (expected process, components, qos_overrides)");
   }
@@ -46,13 +53,13 @@ ProcessSpec load_process_spec(const std::string& path) {
     const std::string at = where + "components[" + std::to_string(i) + "]";
     if (!c.IsMap() || !c["type"] || !c["name"]) throw std::runtime_error(at + " needs 'type' and 'name'");
     for (const auto& kv : c) {
-      const std::string k = kv.first.as<std::string>();
+      const std::string k = scalar(kv.first, at + ": a key");
       if (k != "type" && k != "name" && k != "parameters" && k != "remap")
         throw std::runtime_error(at + ": unknown key '" + k + "' (expected type, name, parameters, remap)");
     }
     ComponentSpec cs;
-    cs.type = c["type"].as<std::string>();
-    cs.name = c["name"].as<std::string>();
+    cs.type = scalar(c["type"], at + ".type");
+    cs.name = scalar(c["name"], at + ".name");
     cs.parameters = c["parameters"] && !c["parameters"].IsNull() ? YAML::Clone(c["parameters"])
                                                                  : YAML::Node(YAML::NodeType::Map);
     cs.remap = string_map(c["remap"], at + ".remap");

@@ -196,6 +196,9 @@ class LauncherTest(unittest.TestCase):
              % (ok_cmd, ok_cmd), "processes[1].name"),
             ("duplicate YAML key", "processes:\n  - name: a\n    name: b\n    %s\n" % ok_cmd,
              "duplicate key"),
+            # fuzz/regressions/graph_py/map_tag_on_a_scalar (found by fuzz/graph_py_fuzz.py): the
+            # duplicate-key check read a scalar as a mapping's pairs, a ValueError.
+            ("!!map on a scalar", "processes:\n  - !!map name: a\n", "expected a mapping node"),
             ("bad backend", "processes:\n  - name: a\n    backend: rti\n    %s\n" % ok_cmd,
              "processes[0].backend"),
             ("bad restart", "processes:\n  - name: a\n    restart: sometimes\n    %s\n" % ok_cmd,

@@ -52,6 +52,13 @@ namespace {
   throw QosError(origin + ": " + where + ": " + what);
 }
 
+/// A key, a profile name or a topic, which must be a string: a list, a mapping or null there
+/// is named, not left to yaml-cpp's conversion error.
+std::string scalar(const YAML::Node& node, const std::string& origin, const std::string& where) {
+  if (!node.IsScalar()) fail(origin, where, "expected a string");
+  return node.Scalar();
+}
+
 template <class E>
 E parse_enum(const YAML::Node& node, const std::string& origin, const std::string& where,
              std::initializer_list<std::pair<const char*, E>> choices) {
@@ -89,7 +96,7 @@ QosProfile parse_profile(const std::string& name, const YAML::Node& node, const 
                                              "lifespan_ms", "publish_mode", "base"};
   p.name = name;
   for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = scalar(kv.first, origin, where + ": a key");
     if (!keys.count(key)) {
       std::string all;
       for (const auto& k : keys) all += (all.empty() ? "" : ", ") + k;
@@ -163,7 +170,7 @@ QosConfig QosConfig::load_string(const std::string& yaml, const std::string& ori
   config.origin_ = origin;
   if (!root.IsMap()) throw QosError(origin + ": expected a mapping with 'profiles' and 'topics'");
   for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = scalar(kv.first, origin, "top level: a key");
     if (key != "profiles" && key != "topics" && key != "default_profile" && key != "transport")
       fail(origin, "top level",
            "unknown key '" + key + "' (expected profiles, topics, default_profile, transport)");
@@ -172,10 +179,10 @@ QosConfig QosConfig::load_string(const std::string& yaml, const std::string& ori
   if (!profiles || !profiles.IsMap()) fail(origin, "profiles", "missing or not a mapping");
   // Profiles may name a `base` profile to start from; resolve in file order.
   for (const auto& kv : profiles) {
-    const std::string name = kv.first.as<std::string>();
+    const std::string name = scalar(kv.first, origin, "profiles: a profile name");
     QosProfile start;
     if (kv.second.IsMap() && kv.second["base"]) {
-      const std::string base = kv.second["base"].as<std::string>();
+      const std::string base = scalar(kv.second["base"], origin, "profile '" + name + "'.base");
       if (!config.has_profile(base))
         fail(origin, "profile '" + name + "'.base", "unknown profile '" + base + "' (define it earlier)");
       start = config.profile(base);
@@ -186,7 +193,7 @@ QosConfig QosConfig::load_string(const std::string& yaml, const std::string& ori
   if (const YAML::Node t = root["transport"]) {
     if (!t.IsMap()) fail(origin, "transport", "expected a mapping {kind, shared_memory}");
     for (const auto& kv : t) {
-      const std::string key = kv.first.as<std::string>();
+      const std::string key = scalar(kv.first, origin, "transport: a key");
       if (key != "kind" && key != "shared_memory")
         fail(origin, "transport", "unknown key '" + key + "' (expected kind, shared_memory)");
     }
@@ -202,15 +209,15 @@ QosConfig QosConfig::load_string(const std::string& yaml, const std::string& ori
     }
   }
   if (root["default_profile"]) {
-    const std::string d = root["default_profile"].as<std::string>();
+    const std::string d = scalar(root["default_profile"], origin, "default_profile");
     if (!config.has_profile(d)) fail(origin, "default_profile", "unknown profile '" + d + "'");
     config.default_profile_ = d;
   }
   if (const YAML::Node topics = root["topics"]) {
     if (!topics.IsMap()) fail(origin, "topics", "expected a mapping of topic: profile");
     for (const auto& kv : topics) {
-      const std::string topic = kv.first.as<std::string>();
-      const std::string prof = kv.second.as<std::string>();
+      const std::string topic = scalar(kv.first, origin, "topics: a topic");
+      const std::string prof = scalar(kv.second, origin, "topics." + topic);
       if (!config.has_profile(prof))
         fail(origin, "topics." + topic, "unknown profile '" + prof + "'");
       config.topics_[topic] = prof;

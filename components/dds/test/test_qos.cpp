@@ -57,6 +57,10 @@ TEST(Qos, ErrorsNameTheProblem) {
   EXPECT_NE(error_of("profiles: {a: {}}\nextra: 1\n").find("unknown key 'extra'"), std::string::npos);
   EXPECT_NE(error_of("profiles: {a: {base: zz}}\n").find("unknown profile 'zz'"), std::string::npos);
   EXPECT_NE(error_of("{a: [").find("invalid YAML"), std::string::npos);
+  // fuzz/regressions/qos_file/mapping_as_key (found by fuzz_qos_file): a key read as a string
+  // escaped as yaml-cpp's bad conversion, naming neither the file nor the key.
+  EXPECT_NE(error_of("{{}}").find("q.yaml: top level: a key: expected a string"), std::string::npos);
+  EXPECT_NE(error_of("profiles: {a: {}}\ntopics: {/x: [a]}\n").find("topics./x: expected a string"), std::string::npos);
   try {
     QosConfig().profile("lop");
     FAIL();

@@ -57,6 +57,18 @@ TEST(Wire, TypeNamesFollowRos2Convention) {
   EXPECT_GE(palpate::msgs::all_types().size(), 29u);
 }
 
+TEST(Wire, AStringHoldingANulIsRejected) {
+  // fuzz/regressions/cdr/key_value_nul (found by fuzz_cdr): Fast CDR decodes a string with a NUL
+  // inside and serializes it only up to the NUL, so the sample changed when sent on.
+  using KeyValue = diagnostic_msgs::msg::dds_::KeyValue_;
+  const uint8_t nul_inside[] = {0x00, 0x01, 0x00, 0x00, 2, 0, 0, 0, 'a', 0, 0, 0, 4, 0, 0, 0, 'b', 0, 'c', 0};
+  const uint8_t plain[] = {0x00, 0x01, 0x00, 0x00, 2, 0, 0, 0, 'a', 0, 0, 0, 4, 0, 0, 0, 'b', 'x', 'c', 0};
+  KeyValue kv;
+  EXPECT_FALSE(type_support<KeyValue>().deserialize(nul_inside, sizeof nul_inside, &kv));
+  ASSERT_TRUE(type_support<KeyValue>().deserialize(plain, sizeof plain, &kv));
+  EXPECT_EQ(kv.value(), "bxc");
+}
+
 TEST(Wire, MalformedBuffersAreRejected) {
   const TypeSupport& ts = type_support<sensor_msgs::msg::dds_::JointState_>();
   DynamicSample s(ts);

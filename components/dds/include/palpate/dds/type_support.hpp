@@ -87,6 +87,10 @@ bool deserialize(const uint8_t* buf, size_t length, void* sample) {
   try {
     cdr.read_encapsulation();
     static_cast<T*>(sample)->deserialize(cdr);
+    // A CDR string holds no NUL (IDL: "any character except NUL"). Fast CDR keeps one that
+    // arrives inside a string and serializes the string only up to it, so such a sample would
+    // change when sent on (found by fuzzing): refused like any malformed sample.
+    if (!TypeNames<T>::strings_without_nul(*static_cast<const T*>(sample))) return false;
   } catch (const eprosima::fastcdr::exception::Exception&) {
     return false;
   } catch (const std::bad_alloc&) {

@@ -189,3 +189,10 @@ add_test(NAME security.graph
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/security/test_security.py
                  $<TARGET_FILE:palpate_container> $<TARGET_FILE:palpate>)
 set_tests_properties(security.graph PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# Fuzzing (issue 14): every decoder's libFuzzer target (fuzz/, clang + ASan + UBSan, its own
+# build in build/fuzz) replays its regression inputs and fuzzes 5 s from the seeds; cloud_file
+# replays only (PCL's PCD reader crashes on bodies no pre-check can follow: docs/fuzzing.md,
+# finding 11, open). About 5.5 min on this machine including the first build.
+add_test(NAME fuzz.short COMMAND ${PROJECT_SOURCE_DIR}/fuzz/run --time 5 --replay-only cloud_file)
+set_tests_properties(fuzz.short PROPERTIES TIMEOUT 1200)

@@ -41,7 +41,9 @@ set_tests_properties(master.calibration_over_dds PROPERTIES TIMEOUT 240)
 add_test(NAME master.dynamics_over_dds
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/master/test_dynamics_dds.py
                  $<TARGET_FILE:palpate_identify_dynamics> $<TARGET_FILE:palpate_container>)
-set_tests_properties(master.dynamics_over_dds PROPERTIES TIMEOUT 300)
+# Serial: mtm_sim's physics follows the wall clock (wall_clock_physics), and beside another
+# test its samples come late enough to spoil the fit (7.75 % against 0.71 % once).
+set_tests_properties(master.dynamics_over_dds PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
 get_property(palpate_component_libs GLOBAL PROPERTY PALPATE_COMPONENT_LIBS)
 set(joint_state_pubsub_for_tests ${CMAKE_BINARY_DIR}/idl_gen/fastdds/sensor_msgs/msg/JointStatePubSubTypes.cxx)
@@ -195,4 +197,5 @@ set_tests_properties(security.graph PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 # replays only (PCL's PCD reader crashes on bodies no pre-check can follow: docs/fuzzing.md,
 # finding 11, open). About 5.5 min on this machine including the first build.
 add_test(NAME fuzz.short COMMAND ${PROJECT_SOURCE_DIR}/fuzz/run --time 5 --replay-only cloud_file)
-set_tests_properties(fuzz.short PROPERTIES TIMEOUT 1200)
+# Serial: its instrumented build takes both cores for minutes.
+set_tests_properties(fuzz.short PROPERTIES TIMEOUT 1200 RUN_SERIAL TRUE PROCESSORS 2)

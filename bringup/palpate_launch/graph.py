@@ -163,6 +163,11 @@ def load_graph(path, cli_domain=None, cli_backend=None, environ=None, root=None,
     except yaml.YAMLError as e:
         detail = " ".join(str(e).split())
         raise ConfigError("%s: invalid YAML: %s" % (path, detail))
+    except (ValueError, KeyError, AttributeError, RecursionError) as e:
+        # PyYAML's safe constructors raise these for a value that does not match its explicit
+        # tag (`!!int x`, `!!bool x`, `!!timestamp x`), and for nesting past Python's recursion limit.
+        detail = " ".join(str(e).split())[:200]
+        raise ConfigError("%s: invalid YAML: %s (%s)" % (path, type(e).__name__, detail))
 
     if data is None:
         fail("processes", "missing required key (the file is empty)")

@@ -199,6 +199,12 @@ class LauncherTest(unittest.TestCase):
             # fuzz/regressions/graph_py/map_tag_on_a_scalar (found by fuzz/graph_py_fuzz.py): the
             # duplicate-key check read a scalar as a mapping's pairs, a ValueError.
             ("!!map on a scalar", "processes:\n  - !!map name: a\n", "expected a mapping node"),
+            # fuzz/regressions/graph_py/int_tag_on_a_word and deep_nesting (found by
+            # fuzz/graph_py_fuzz.py): PyYAML's ValueError (KeyError, AttributeError for other
+            # tags) and RecursionError escaped load_graph.
+            ("!!int on a word", "processes: [!!int x]\n", "invalid YAML: ValueError"),
+            ("nesting past the recursion limit", "processes: " + "[" * 600 + "]" * 600 + "\n",
+             "invalid YAML: RecursionError"),
             ("bad backend", "processes:\n  - name: a\n    backend: rti\n    %s\n" % ok_cmd,
              "processes[0].backend"),
             ("bad restart", "processes:\n  - name: a\n    restart: sometimes\n    %s\n" % ok_cmd,

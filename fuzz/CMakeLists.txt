@@ -84,7 +84,7 @@ fuzz_library(fz_collision
 fuzz_library(fz_perception SOURCES ${C}/perception/src/point_cloud.cpp
   INCLUDES ${C}/perception/include LIBS fz_geometry ${PCL_LIBRARIES})
 target_include_directories(fz_perception SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
-fuzz_library(fz_sensors SOURCES ${C}/sensors/src/cloud_files.cpp INCLUDES ${C}/sensors/include LIBS fz_perception)
+fuzz_library(fz_sensors SOURCES ${C}/sensors/src/cloud_files.cpp ${C}/sensors/src/pcd_reader.cpp INCLUDES ${C}/sensors/include LIBS fz_perception)
 fuzz_library(fz_view SOURCES ${C}/view/src/foxglove_protocol.cpp ${C}/view/src/http_files.cpp
   INCLUDES ${C}/view/include LIBS nlohmann_json::nlohmann_json)
 fuzz_library(fz_mcap

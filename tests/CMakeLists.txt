@@ -193,9 +193,8 @@ add_test(NAME security.graph
 set_tests_properties(security.graph PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
 # Fuzzing (issue 14): every decoder's libFuzzer target (fuzz/, clang + ASan + UBSan, its own
-# build in build/fuzz) replays its regression inputs and fuzzes 5 s from the seeds; cloud_file
-# replays only (PCL's PCD reader crashes on bodies no pre-check can follow: docs/fuzzing.md,
-# finding 11, open). About 5.5 min on this machine including the first build.
-add_test(NAME fuzz.short COMMAND ${PROJECT_SOURCE_DIR}/fuzz/run --time 5 --replay-only cloud_file)
+# build in build/fuzz) replays its regression inputs and fuzzes 5 s from the seeds. About
+# 5.5 min on this machine including the first build.
+add_test(NAME fuzz.short COMMAND ${PROJECT_SOURCE_DIR}/fuzz/run --time 5)
 # Serial: its instrumented build takes both cores for minutes.
 set_tests_properties(fuzz.short PROPERTIES TIMEOUT 1200 RUN_SERIAL TRUE PROCESSORS 2)

@@ -1,11 +1,12 @@
-# palpate_sensors_core: simulated sensors (Embree ray casting) and recorded clouds (PCD/PLY
-# through PCL io). No DDS.
+# palpate_sensors_core: simulated sensors (Embree ray casting) and recorded clouds (PCD read by
+# palpate's own reader, src/pcd_reader.hpp says why; PLY through PCL io; both written by PCL io).
+# No DDS.
 find_package(embree 3 REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io)
-palpate_add_core_library(palpate_sensors_core SOURCES src/depth_camera.cpp src/cloud_files.cpp
+palpate_add_core_library(palpate_sensors_core SOURCES src/depth_camera.cpp src/cloud_files.cpp src/pcd_reader.cpp
   PUBLIC_LIBS palpate_geometry palpate_perception_core PRIVATE_LIBS embree ${PCL_IO_LIBRARIES})
 palpate_add_unit_test(sensors.unit test_sensors SOURCES test/test_depth_camera.cpp test/test_cloud_files.cpp
-  LIBS palpate_sensors_core palpate_perception_core palpate_collision_core TIMEOUT 300)
+  LIBS palpate_sensors_core palpate_perception_core palpate_collision_core ${PCL_IO_LIBRARIES} TIMEOUT 300)
 
 palpate_add_component(sensors SOURCES depth_camera_component.cpp cloud_player_component.cpp LIBS palpate_sensors_core)
 

@@ -1,7 +1,8 @@
 // Recorded point-cloud files: sensors::load_cloud_file, what palpate::CloudPlayer and the
-// sensor-swap launch files read — palpate's PLY and PCD header checks, then PCL's PCDReader or
-// PLYReader (in this process: no child as for meshes), the endianness and
-// perception::check_layout on what PCL made of it, then extract_xyz as the player publishes it.
+// sensor-swap launch files read — palpate's own PCD reader (header, ascii / binary / LZF
+// binary_compressed body; it replaced PCL's PCDReader after finding 11), or the PLY header
+// check and PCL's PLYReader, then perception::check_layout, then extract_xyz as the player
+// publishes it.
 //
 // Input: byte 0 picks the extension (even .pcd, odd .ply), the rest is the file.
 // Allowed: sensors::CloudFileError naming the file.

@@ -1,5 +1,7 @@
 #include <palpate/sensors/cloud_files.hpp>
 
+#include "pcd_reader.hpp"
+
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
@@ -11,7 +13,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <set>
 #include <sstream>
 #include <vector>
 
@@ -26,87 +27,119 @@ std::string extension(const std::string& path) {
 }
 
 // PCL's PLY parser reads a header without end_header, or a body shorter than the header
-// says, without complaint (and assimp hangs on them): check what we can before handing
-// the file over, so the error names the problem.
-void check_ply_header(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::string line;
-  if (!std::getline(in, line) || line.rfind("ply", 0) != 0)
-    throw CloudFileError("cloud file " + path + ": not a PLY file (no 'ply' magic)");
-  for (int n = 0; n < 10000 && std::getline(in, line); ++n)
-    if (line.rfind("end_header", 0) == 0) return;
-  throw CloudFileError("cloud file " + path + ": PLY header has no end_header");
+// says, without complaint, and it allocates what an element's count declares before it reads
+// any of it: "element vertex -4" asked for 32 GB (fuzzing finding 13). So the header is checked
+// here first — PLY's own lines only, counts that are numbers, property types PLY has — and so
+// is the least body the elements need (binary: every scalar's bytes and each list's count;
+// ascii: two characters a value), so the error names the problem.
+void check_ply_header(const std::string& path, const std::string& bytes) {
+  static const std::map<std::string, int> sizes = {
+      {"char", 1},  {"uchar", 1},  {"short", 2},  {"ushort", 2},  {"int", 4},    {"uint", 4},
+      {"float", 4}, {"double", 8}, {"int8", 1},   {"uint8", 1},   {"int16", 2},  {"uint16", 2},
+      {"int32", 4}, {"uint32", 4}, {"float32", 4}, {"float64", 8}};
+  const auto fail = [&](const std::string& what) { throw CloudFileError("cloud file " + path + ": " + what); };
+  if (bytes.rfind("ply", 0) != 0) fail("not a PLY file (no 'ply' magic)");
+  const auto type_size = [&](const std::string& t, size_t line_no) {
+    const auto it = sizes.find(t);
+    if (it == sizes.end()) fail("PLY header line " + std::to_string(line_no) + ": '" + t.substr(0, 32) + "' is no PLY type");
+    return it->second;
+  };
+  std::string format;
+  struct Element {
+    std::string name;
+    uint64_t count = 0, min_bytes = 0, values = 0;
+  };
+  std::vector<Element> elements;
+  size_t at = 0;
+  for (size_t line_no = 1; line_no <= 10000 && at < bytes.size(); ++line_no) {
+    const size_t end = std::min(bytes.find('\n', at), bytes.size());
+    std::istringstream line(bytes.substr(at, end - at));
+    at = end + 1;
+    std::string key;
+    line >> key;
+    if (line_no == 1 || key == "comment" || key == "obj_info") continue;
+    if (key == "end_header") {
+      if (format.empty()) fail("PLY header has no format line");
+      const long double body = at >= bytes.size() ? 0.0L : static_cast<long double>(bytes.size() - at);
+      long double least = 0;
+      for (const Element& e : elements) {
+        if (e.count > 0 && e.values == 0) fail("PLY element '" + e.name + "' has " + std::to_string(e.count) + " items and no property");
+        least += static_cast<long double>(e.count) * (format == "ascii" ? 2.0L * e.values : e.min_bytes);
+      }
+      if (least > body + 1)
+        fail("PLY header declares elements of at least " + std::to_string(static_cast<uint64_t>(least)) +
+             " bytes, more than its " + std::to_string(static_cast<uint64_t>(body)) + "-byte body holds");
+      return;
+    }
+    std::vector<std::string> t;
+    for (std::string w; line >> w;) t.push_back(w);
+    if (key == "format") {
+      if (t.empty() || (t[0] != "ascii" && t[0] != "binary_little_endian" && t[0] != "binary_big_endian"))
+        fail("PLY format '" + (t.empty() ? std::string() : t[0].substr(0, 32)) + "' is not ascii or binary");
+      format = t[0];
+    } else if (key == "element") {
+      if (t.size() != 2 || t[1].empty() || t[1].size() > 12 || t[1].find_first_not_of("0123456789") != std::string::npos)
+        fail("PLY header line " + std::to_string(line_no) + ": an element is 'element NAME COUNT'");
+      elements.push_back({t[0].substr(0, 32), std::stoull(t[1]), 0, 0});
+    } else if (key == "property") {
+      if (elements.empty()) fail("PLY header line " + std::to_string(line_no) + ": a property before any element");
+      Element& e = elements.back();
+      if (!t.empty() && t[0] == "list") {
+        if (t.size() != 4) fail("PLY header line " + std::to_string(line_no) + ": a list is 'property list COUNT_TYPE TYPE NAME'");
+        e.min_bytes += type_size(t[1], line_no);
+        type_size(t[2], line_no);
+      } else {
+        if (t.size() != 2) fail("PLY header line " + std::to_string(line_no) + ": a property is 'property TYPE NAME'");
+        e.min_bytes += type_size(t[0], line_no);
+      }
+      e.values += 1;
+    } else {
+      fail("PLY header line " + std::to_string(line_no) + ": '" + key.substr(0, 32) + "' is no PLY header line");
+    }
+  }
+  fail("PLY header has no end_header");
 }
 
-// PCL 1.13's PCDReader dereferences a field list it never found: an empty file, or one
-// without a FIELDS line, is a SIGSEGV inside PCL (found by the tests), and so is a header whose
-// first line is no PCD key ("X", or blanks; found by fuzzing). And it allocates the data the
-// header declares before reading any: "COUNT 1 99999999999 1" in a 300-byte file took it past
-// 2 GB (found by fuzzing). So the header is checked here first: PCD's keys only, those PCL
-// needs, one SIZE (1, 2, 4 or 8), TYPE and COUNT per field, up to a DATA line it knows, and a
-// declared size the body can hold (binary: every byte; ascii: two characters a value at least;
-// binary_compressed: LZF expands at most ~100 times).
-void check_pcd_header(const std::string& path) {
-  static const std::set<std::string> keys = {"VERSION", "FIELDS", "SIZE", "TYPE", "COUNT",
-                                             "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
-  const auto fail = [&](const std::string& what) { throw CloudFileError("cloud file " + path + ": " + what); };
-  const auto tokens = [](const std::string& text) {
-    std::istringstream ss(text);
-    std::vector<std::string> out;
-    for (std::string t; ss >> t;) out.push_back(t);
-    return out;
-  };
-  const auto number = [&](const std::string& t, const std::string& key) {
-    if (t.empty() || t.size() > 12 || t.find_first_not_of("0123456789") != std::string::npos)
-      fail("PCD " + key + " '" + t.substr(0, 32) + "' is not a count");
-    return std::stoull(t);
-  };
+// The whole file: PCD's header and body are parsed from memory, every count checked against it.
+std::string read_file(const std::string& path) {
+  constexpr uintmax_t kMaxFileBytes = uintmax_t{4} << 30;  // an ascii PCD of the largest cloud read_pcd takes
+  std::error_code ec;
+  const uintmax_t size = fs::file_size(path, ec);
+  if (ec) throw CloudFileError("cloud file " + path + ": " + ec.message());
+  if (size > kMaxFileBytes)
+    throw CloudFileError("cloud file " + path + ": " + std::to_string(size) + " bytes, more than palpate reads");
   std::ifstream in(path, std::ios::binary);
-  std::string line;
-  std::map<std::string, std::vector<std::string>> header;
-  for (int n = 0; n < 1000 && std::getline(in, line); ++n) {
-    if (line.empty() || line[0] == '#') continue;
-    const std::string key = line.substr(0, line.find_first_of(" \t\r"));
-    if (!keys.count(key))
-      fail("not a PCD file (header line " + std::to_string(n + 1) + " has no PCD key: '" + key.substr(0, 32) + "')");
-    // Blanks are no value: "FIELDS " named no field, and PCL dereferenced the empty list.
-    if (key != "DATA") header[key] = tokens(line.substr(key.size()));
-    if (key != "DATA") continue;
-    for (const char* needed : {"FIELDS", "SIZE", "TYPE", "WIDTH"})
-      if (header[needed].empty()) fail(std::string("PCD header lacks ") + needed);
-    const std::string data = tokens(line.substr(key.size())).empty() ? "" : tokens(line.substr(key.size()))[0];
-    if (data != "ascii" && data != "binary" && data != "binary_compressed")
-      fail("PCD DATA '" + line.substr(key.size()) + "' is not ascii, binary or binary_compressed");
-    const size_t fields = header["FIELDS"].size();
-    if (header["COUNT"].empty()) header["COUNT"].assign(fields, "1");
-    for (const char* per_field : {"SIZE", "TYPE", "COUNT"})
-      if (header[per_field].size() != fields)
-        fail("PCD " + std::string(per_field) + " has " + std::to_string(header[per_field].size()) + " entries for " +
-             std::to_string(fields) + " FIELDS");
-    uint64_t point_step = 0, values = 0;
-    for (size_t i = 0; i < fields; ++i) {
-      const uint64_t size = number(header["SIZE"][i], "SIZE"), count = number(header["COUNT"][i], "COUNT");
-      if (size != 1 && size != 2 && size != 4 && size != 8) fail("PCD SIZE " + header["SIZE"][i] + " is not 1, 2, 4 or 8");
-      point_step += size * count;  // ≤ 8 × 10^12 per field: no overflow below 10^6 fields
-      values += count;
-    }
-    const uint64_t width = number(header["WIDTH"][0], "WIDTH");
-    const uint64_t height = header["HEIGHT"].empty() ? 1 : number(header["HEIGHT"][0], "HEIGHT");
-    const std::streampos body_start = in.tellg();
-    in.seekg(0, std::ios::end);
-    const long double body = body_start < 0 ? 0.0L : static_cast<long double>(in.tellg() - body_start);
-    const long double points = static_cast<long double>(width) * height;
-    const long double declared = points * point_step;
-    const bool fits = data == "binary" ? declared <= body
-                    : data == "ascii"  ? points * values * 2 <= body + 1
-                                       : declared <= 100 * body;
-    if (!fits)
-      fail("PCD header declares " + std::to_string(width) + " x " + std::to_string(height) + " points of " +
-           std::to_string(point_step) + " bytes, more than its " + std::to_string(static_cast<uint64_t>(body)) +
-           "-byte " + data + " body holds");
-    return;
+  std::string bytes(size, '\0');
+  if (!in.read(bytes.data(), static_cast<std::streamsize>(size)))
+    throw CloudFileError("cloud file " + path + ": could not read it");
+  return bytes;
+}
+
+// PLY through PCL (its PLY parser has not failed under fuzzing, unlike its PCD reader).
+RecordedCloud read_ply(const std::string& path) {
+  pcl::PCLPointCloud2 c;
+  // PCL reports its reasons on the console; we report one error naming the file.
+  const pcl::console::VERBOSITY_LEVEL verbosity = pcl::console::getVerbosityLevel();
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+  int rc = -1;
+  try {
+    rc = pcl::PLYReader().read(path, c);
+  } catch (const std::exception& e) {
+    pcl::console::setVerbosityLevel(verbosity);
+    throw CloudFileError("cloud file " + path + ": " + e.what());
   }
-  fail("not a PCD file (no header ending in a DATA line)");
+  pcl::console::setVerbosityLevel(verbosity);
+  if (rc < 0) throw CloudFileError("cloud file " + path + ": PCL could not read it (malformed or truncated)");
+  if (c.is_bigendian) throw CloudFileError("cloud file " + path + ": big-endian data");
+  RecordedCloud r;
+  r.file = path;
+  r.height = c.height;
+  r.width = c.width;
+  r.point_step = c.point_step;
+  r.row_step = c.row_step;
+  for (const auto& f : c.fields) r.fields.push_back({f.name, f.offset, f.datatype, f.count});
+  r.data = std::move(c.data);
+  return r;
 }
 }  // namespace
 
@@ -127,31 +160,13 @@ RecordedCloud load_cloud_file(const std::string& path) {
   const std::string ext = extension(path);
   if (ext != ".pcd" && ext != ".ply")
     throw CloudFileError("cloud file " + path + ": unknown extension '" + ext + "' (expected .pcd or .ply)");
-  if (ext == ".ply") check_ply_header(path);
-  else check_pcd_header(path);
-  pcl::PCLPointCloud2 c;
-  // PCL reports its reasons on the console; we report one error naming the file.
-  const pcl::console::VERBOSITY_LEVEL verbosity = pcl::console::getVerbosityLevel();
-  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
-  int rc = -1;
-  try {
-    if (ext == ".pcd") rc = pcl::PCDReader().read(path, c);
-    else rc = pcl::PLYReader().read(path, c);
-  } catch (const std::exception& e) {
-    pcl::console::setVerbosityLevel(verbosity);
-    throw CloudFileError("cloud file " + path + ": " + e.what());
-  }
-  pcl::console::setVerbosityLevel(verbosity);
-  if (rc < 0) throw CloudFileError("cloud file " + path + ": PCL could not read it (malformed or truncated)");
   RecordedCloud r;
-  r.file = path;
-  r.height = c.height;
-  r.width = c.width;
-  r.point_step = c.point_step;
-  r.row_step = c.row_step;
-  for (const auto& f : c.fields) r.fields.push_back({f.name, f.offset, f.datatype, f.count});
-  r.data = std::move(c.data);
-  if (c.is_bigendian) throw CloudFileError("cloud file " + path + ": big-endian data");
+  if (ext == ".pcd") {
+    r = read_pcd(path, read_file(path));
+  } else {
+    check_ply_header(path, read_file(path));
+    r = read_ply(path);
+  }
   try {
     perception::check_layout(r.view());
   } catch (const perception::CloudError& e) {

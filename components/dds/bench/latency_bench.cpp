@@ -255,10 +255,13 @@ struct Config {
   bool raw;
   bool inter;
   double rate_hz;  // 0: flat out
-  std::string enclave_dir = "";       // palpate path only: DDS-Security with this enclave's files
-  std::string pong_enclave_dir = "";  // and the pong's (a participant per identity: Cyclone refuses
-                                      // a remote participant with its own identity)
+  std::string keystore = "";  // palpate path only: DDS-Security, the ping as kPingEnclave and the
+                              // pong as kPongEnclave (an identity each: Cyclone refuses a remote
+                              // participant with its own identity)
 };
+
+constexpr const char* kPingEnclave = "/bench/ping";
+constexpr const char* kPongEnclave = "/bench/pong";
 
 /// A participant of palpate's layer, secured with `enclave_dir`'s files if it is not empty.
 std::shared_ptr<palpate::dds::Participant> palpate_participant(palpate::dds::Backend backend, int domain,
@@ -398,7 +401,7 @@ Result run_config(const Config& c, size_t samples, int domain, const std::string
     if (child == 0) {
       const std::string exe = self_exe();
       const std::string d = std::to_string(domain);
-      const std::string enclave = c.pong_enclave_dir.empty() ? "-" : c.pong_enclave_dir;
+      const std::string enclave = c.keystore.empty() ? "-" : palpate::security::enclave_dir(c.keystore, kPongEnclave);
       execl(exe.c_str(), exe.c_str(), "--pong", palpate::dds::to_string(c.backend), c.raw ? "raw" : "palpate",
             d.c_str(), prefix.c_str(), enclave.c_str(), static_cast<char*>(nullptr));
       _exit(127);
@@ -406,7 +409,8 @@ Result run_config(const Config& c, size_t samples, int domain, const std::string
   }
   Result r;
   if (!c.raw) {
-    auto p = palpate_participant(c.backend, domain, c.enclave_dir);
+    auto p = palpate_participant(c.backend, domain,
+                                 c.keystore.empty() ? "" : palpate::security::enclave_dir(c.keystore, kPingEnclave));
     std::unique_ptr<PalpatePong> pong;
     if (!c.inter) pong = std::make_unique<PalpatePong>(*p, prefix);
     PalpatePing ping(*p, prefix);
@@ -443,12 +447,10 @@ bool secured_rows(size_t samples, int domain, const std::string& only) {
   namespace fs = std::filesystem;
   const std::string ks = (fs::temp_directory_path() / ("palpate_bench_keystore_" + std::to_string(getpid()))).string();
   palpate::security::create_keystore(ks);
-  for (const char* name : {"/bench/ping", "/bench/pong"}) {
+  for (const char* name : {kPingEnclave, kPongEnclave}) {
     palpate::security::create_enclave(ks, name);
     palpate::security::write_permissions(ks, name, {{"*"}, {"*"}});
   }
-  const std::string ping = palpate::security::enclave_dir(ks, "/bench/ping");
-  const std::string pong = palpate::security::enclave_dir(ks, "/bench/pong");
   std::printf("\nDDS-Security: palpate's layer between two processes, secured vs unsecured, µs\n");
   std::printf("%-10s %-6s %-8s %-8s %9s %9s %9s %6s %10s\n", "backend", "place", "rate", "security", "median", "p99",
               "p99.9", "lost", "cost");
@@ -460,7 +462,7 @@ bool secured_rows(size_t samples, int domain, const std::string& only) {
       Result plain, secure;
       for (bool is_secure : {false, true, true, false}) {
         const std::string prefix = "/benchsec" + std::to_string(getpid()) + "_" + std::to_string(index++);
-        const Result r = run_config({backend, false, true, rate, is_secure ? ping : "", is_secure ? pong : ""},
+        const Result r = run_config({backend, false, true, rate, is_secure ? ks : ""},
                                     samples / 2, domain, prefix);
         ok = ok && r.n > 0;
         (is_secure ? secure : plain).add(r);

@@ -128,29 +128,19 @@ class DomainRegistry {
   /// Cyclone's <Security> element: its built-in plugins (found without a path) on the files.
   static std::string security_xml(const security::EnclaveFiles& f) {
     auto uri = [](const std::string& path) {
-      return "file:" + xml_text(std::filesystem::absolute(path).string());
+      return "file:" + security::xml_escape(std::filesystem::absolute(path).string());
     };
     std::string x = "<Security><Authentication>";
     x += "<IdentityCertificate>" + uri(f.cert) + "</IdentityCertificate>";
     x += "<IdentityCA>" + uri(f.identity_ca) + "</IdentityCA>";
     x += "<PrivateKey>" + uri(f.key) + "</PrivateKey>";
-    if (!f.key_password.empty()) x += "<Password>" + xml_text(f.key_password) + "</Password>";
+    if (!f.key_password.empty()) x += "<Password>" + security::xml_escape(f.key_password) + "</Password>";
     x += "</Authentication><AccessControl>";
     x += "<Governance>" + uri(f.governance) + "</Governance>";
     x += "<PermissionsCA>" + uri(f.permissions_ca) + "</PermissionsCA>";
     x += "<Permissions>" + uri(f.permissions) + "</Permissions>";
     x += "</AccessControl></Security>";
     return x;
-  }
-  static std::string xml_text(const std::string& s) {
-    std::string out;
-    for (char c : s) {
-      if (c == '&') out += "&amp;";
-      else if (c == '<') out += "&lt;";
-      else if (c == '>') out += "&gt;";
-      else out += c;
-    }
-    return out;
   }
   std::mutex mutex_;
   std::map<int, Entry> domains_;

@@ -267,6 +267,13 @@ Cert make_cert(EVP_PKEY* key, const std::string& common_name, bool is_ca, X509* 
   return c;
 }
 
+// The text of `parent`'s child `name`, or nullptr if either is missing (tinyxml2's GetText is
+// nullptr for an empty element too).
+const char* child_text(const tinyxml2::XMLElement* parent, const char* name) {
+  const tinyxml2::XMLElement* child = parent ? parent->FirstChildElement(name) : nullptr;
+  return child ? child->GetText() : nullptr;
+}
+
 std::string cert_pem(X509* c) {
   Bio b(BIO_new(BIO_s_mem()));
   PEM_write_bio_X509(b.get(), c);
@@ -279,19 +286,6 @@ std::string key_pem(EVP_PKEY* k, const std::string& password) {
   PEM_write_bio_PrivateKey(b.get(), k, cipher, reinterpret_cast<const unsigned char*>(password.data()),
                            static_cast<int>(password.size()), nullptr, nullptr);
   return bio_text(b.get());
-}
-
-std::string xml_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      default: out += c;
-    }
-  }
-  return out;
 }
 
 std::string ca_cert_path(const std::string& keystore) { return keystore + "/public/ca.cert.pem"; }
@@ -371,14 +365,8 @@ IdentityInfo check_enclave(const EnclaveFiles& f, int64_t now_s) {
   }
   if (!grant) throw SecurityError(f.permissions + ": no grant for " + info.subject + " (the subject of " + f.cert + ")");
   const auto* validity = grant->FirstChildElement("validity");
-  const int64_t not_before = validity ? parse_utc(validity->FirstChildElement("not_before")
-                                                      ? validity->FirstChildElement("not_before")->GetText()
-                                                      : nullptr)
-                                      : -1;
-  const int64_t not_after = validity ? parse_utc(validity->FirstChildElement("not_after")
-                                                     ? validity->FirstChildElement("not_after")->GetText()
-                                                     : nullptr)
-                                     : -1;
+  const int64_t not_before = parse_utc(child_text(validity, "not_before"));
+  const int64_t not_after = parse_utc(child_text(validity, "not_after"));
   if (not_before < 0 || not_after < 0)
     throw SecurityError(f.permissions + ": the grant for " + info.subject + " has no readable <validity>");
   if (now_s < not_before || now_s > not_after)
@@ -510,6 +498,21 @@ void write_permissions(const std::string& keystore, const std::string& enclave, 
                                           asn1_time_s(X509_get0_notAfter(cert.get())));
   write_file(dir + "/permissions.xml", xml);
   write_file(dir + "/permissions.p7s", smime_sign(xml, ca_cert_path(keystore), ca_key_path(keystore)));
+}
+
+std::string xml_escape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      default: out += c;
+    }
+  }
+  return out;
 }
 
 }  // namespace palpate::security

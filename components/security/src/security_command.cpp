@@ -5,10 +5,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include <fcntl.h>
+#include <spawn.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <iostream>
@@ -49,20 +54,37 @@ SecurityCommand::SecurityCommand(CLI::App& app) {
 namespace {
 
 /// The standard output of argv (run with /bin/sh's quoting), and its exit status.
+// Runs argv (no shell: the graph path goes to the launcher as one argument, whatever it holds)
+// and returns its stdout and exit status; its stderr stays the user's.
 std::pair<std::string, int> run_capture(const std::vector<std::string>& argv) {
-  std::string cmd;
-  for (const auto& a : argv) {
-    std::string q = "'";
-    for (char c : a) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    cmd += q + "' ";
+  int out_pipe[2];
+  if (pipe2(out_pipe, O_CLOEXEC) != 0) throw SecurityError("cannot run " + argv[0] + ": " + std::strerror(errno));
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_adddup2(&actions, out_pipe[1], 1);
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  ::close(out_pipe[1]);
+  if (rc != 0) {
+    ::close(out_pipe[0]);
+    throw SecurityError("cannot run " + argv[0] + ": " + std::strerror(rc));
   }
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) throw SecurityError("cannot run " + argv[0]);
   std::string out;
   char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
-  const int status = pclose(pipe);
+  for (ssize_t n; (n = ::read(out_pipe[0], buf, sizeof buf)) != 0;) {
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) break;
+    out.append(buf, static_cast<size_t>(n));
+  }
+  ::close(out_pipe[0]);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
   return {out, WIFEXITED(status) ? WEXITSTATUS(status) : 128};
 }
 

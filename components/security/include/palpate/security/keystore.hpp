@@ -89,6 +89,9 @@ void write_permissions(const std::string& keystore, const std::string& enclave, 
 std::string governance_xml();
 std::string permissions_xml(const std::string& subject, const std::string& grant_name, const Grant& grant,
                             int64_t not_before_s, int64_t not_after_s);
+/// `text` with XML's five special characters escaped, for element text and attribute values
+/// (the grant's name, subjects, topics, and the file URIs in Cyclone's <Security> block).
+std::string xml_escape(const std::string& text);
 /// `text` signed as S/MIME (clear text, detached), what `openssl smime -sign -text` makes.
 std::string smime_sign(const std::string& text, const std::string& signer_cert_file,
                        const std::string& signer_key_file);

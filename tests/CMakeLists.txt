@@ -131,7 +131,8 @@ add_test(NAME install.relocated
 set_tests_properties(install.relocated PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
 
 add_test(NAME graph.realtime
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/graph/test_realtime.py $<TARGET_FILE:palpate_container>)
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/graph/test_realtime.py $<TARGET_FILE:palpate_container>
+                 $<TARGET_FILE:palpate_monitor>)
 set_tests_properties(graph.realtime PROPERTIES TIMEOUT 120)
 add_test(NAME graph.describe
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/graph/test_describe.py $<TARGET_FILE:palpate_container>)

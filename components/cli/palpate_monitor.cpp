@@ -4,7 +4,7 @@
 // ./bringup/demo write it).
 //
 //   palpate_monitor [--out DIR] [--duration S] [--from-first] [--backend B] [--domain N] [--qos FILE] [--quiet]
-//                   [--pair MTML_PSM2 [--controller mtm_control_l]]
+//                   [--pair MTML_PSM2 [--controller mtm_control_l]] [--realtime PRIORITY]
 //   palpate_monitor --from FILE.mcap [--out DIR] [--duration S] [--from-first] [--pair ..]
 //   (`--help` lists them with their defaults)
 //
@@ -22,10 +22,17 @@
 // row's receive time is the recorder's log time. --pair: one pair of a two-pair graph
 // (tools/closed_loop_graph.py --arms 2): its /palpate/<pair>/contact, haptic_wrench and scene,
 // and its MTM (the name before '_'); one monitor per pair.
+//
+// --realtime PRIORITY: the monitor at SCHED_FIFO PRIORITY (its DDS threads inherit it, as a
+// graph process's do with the graph's `realtime:`). Beside a real-time loop an observer at the
+// default policy only runs when the loop's processes sleep; secured (every sample decrypted and
+// its MAC checked) it fell seconds behind, and its status record with it (docs/security.md). A
+// priority below the loop's keeps it current without delaying the loop.
 #include "monitor_record.hpp"
 
 #include <palpate/bag/mcap_reader.hpp>
 #include <palpate/base/data_path.hpp>
+#include <palpate/framework/realtime.hpp>
 #include <palpate/dds/qos.hpp>
 #include <palpate/dds/subscription.hpp>
 #include <palpate/msgs.hpp>
@@ -128,7 +135,7 @@ int from_recording(const std::string& path, const std::string& out_dir, double d
 int main(int argc, char** argv) {
   std::string out_dir, backend, qos_file, from_file, mtm, pair, controller = "mtm_control";
   double duration = 0;
-  int domain = -1;
+  int domain = -1, realtime_priority = 0;
   bool quiet = false, from_first = false;
   CLI::App app{"palpate_monitor: live figures of a running closed loop over DDS, and with --out a run folder"};
   app.option_defaults()->always_capture_default();
@@ -143,6 +150,8 @@ int main(int argc, char** argv) {
   app.add_option("--mtm", mtm, "CRTK namespace of the master arm whose handle and efforts are recorded "
                               "(default: the pair's MTM, else MTMR)");
   app.add_option("--pair", pair, "one pair of a two-pair graph (MTMR_PSM1, MTML_PSM2): its /palpate/<pair>/ topics");
+  app.add_option("--realtime", realtime_priority, "SCHED_FIFO priority of the monitor (0: the default policy); "
+                 "below the loop's processes")->check(CLI::Range(0, 98));
   app.add_option("--controller", controller, "the MtmControl instance whose status latency is the loop latency");
   if (const auto status = palpate::parse_command_line(app, argc, argv)) return *status;
   if (!pair.empty()) {
@@ -163,6 +172,10 @@ int main(int argc, char** argv) {
     if (!backend.empty()) o.backend = dds::parse_backend(backend);
     if (domain >= 0) o.domain_id = domain;
     o.name = "palpate_monitor";
+    if (realtime_priority > 0) {  // before the participant: its threads inherit the policy
+      const palpate::RealtimeResult rt = palpate::apply_realtime({realtime_priority, false, {}});
+      for (const auto& r : rt.refused) std::cerr << "palpate_monitor: warning: real-time refused: " << r << "\n";
+    }
     const dds::QosConfig qos = dds::QosConfig::load_file(
         qos_file.empty() ? data_dir() + "/config/qos.yaml" : resolve_data_path(qos_file));
     auto p = dds::Participant::create(o);

@@ -4,9 +4,10 @@ each vendor, every thread of the process — the vendor's receive and event thre
 the vendor after the policy was set, included — runs SCHED_FIFO at the priority, its memory
 is locked, psm_sim's servo tick (a loop clock) runs one priority above, and collision's mesh
 builder (off the loop) has gone back to SCHED_OTHER at nice 10. Without the privilege (CAP_SYS_NICE and CAP_IPC_LOCK dropped with setpriv), the process
-warns, naming what was refused, and runs as it would without.
+warns, naming what was refused, and runs as it would without. An observer beside a real-time
+loop (palpate_monitor --realtime) runs every thread at its own, lower priority.
 
-usage: test_realtime.py CONTAINER
+usage: test_realtime.py CONTAINER MONITOR
 """
 import os
 import subprocess
@@ -16,6 +17,7 @@ import time
 import unittest
 
 CONTAINER = None
+MONITOR = None
 DOMAIN = 227
 SPEC = """\
 process: rt
@@ -80,6 +82,24 @@ class Realtime(unittest.TestCase):
                                  f"{backend}: threads not at SCHED_FIFO 20: {ts}")
                 self.assertGreater(locked, 10_000, "VmLck: memory not locked")
 
+    def test_monitor_threads_at_its_priority(self):
+        for backend in ("fastdds", "cyclonedds"):
+            with self.subTest(backend=backend):
+                log = tempfile.TemporaryFile("w+")
+                p = subprocess.Popen([MONITOR, "--backend", backend, "--domain", str(DOMAIN), "--quiet", "--duration", "4",
+                                      "--realtime", "7"], stdout=log, stderr=subprocess.STDOUT,
+                                     env=dict(os.environ, PALPATE_TRANSPORT="loopback"))
+                time.sleep(2)
+                ts = threads(p.pid)
+                p.wait(timeout=30)  # exit 1: no loop ran, so no contact samples
+                log.seek(0)
+                out = log.read()
+                self.assertIn("contact samples: 0", out)
+                self.assertNotIn("refused", out)
+                self.assertGreater(len(ts), 3, ts)  # the vendor's threads are there
+                self.assertEqual([t for t in ts if (t[2], t[3]) != (os.SCHED_FIFO, 7)], [],
+                                 f"{backend}: monitor threads not at SCHED_FIFO 7: {ts}")
+
     def test_not_permitted_warns_and_runs_as_before(self):
         drop = ["setpriv", "--inh-caps=-sys_nice,-ipc_lock", "--bounding-set=-sys_nice,-ipc_lock"]
         ts, locked, log = self.start("fastdds", drop)
@@ -92,4 +112,5 @@ class Realtime(unittest.TestCase):
 
 if __name__ == "__main__":
     CONTAINER = sys.argv.pop(1)
+    MONITOR = sys.argv.pop(1)
     unittest.main(verbosity=2)

@@ -59,7 +59,11 @@ endfunction()
 fuzz_idl_generate()
 
 # One static library per piece of palpate the targets use, compiled from the component's own
-# sources and include directories.
+# sources and include directories. The lists are subsets of the components' own (only the
+# decoders and what they call: no Embree, no DDS participant, no component), so they cannot be
+# the same variable; a source a decoder starts to need is added here too. ctest fuzz.short
+# builds this project in every ./tests/run, so a list out of step fails there (an undefined
+# symbol at link time), not silently.
 function(fuzz_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;INCLUDES;LIBS" ${ARGN})
   add_library(${name} STATIC ${ARG_SOURCES})

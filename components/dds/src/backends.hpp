@@ -8,6 +8,14 @@ namespace palpate::dds::detail {
 std::shared_ptr<Participant> make_fastdds_participant(const ParticipantOptions& options);
 std::shared_ptr<Participant> make_cyclone_participant(const ParticipantOptions& options);
 
+/// The configuration string palpate gives Cyclone's dds_create_domain for `options`, or "" if
+/// Cyclone should configure the domain itself (from CYCLONEDDS_URI: unsecured, network
+/// transport). A configuration string replaces CYCLONEDDS_URI, so on the network transport the
+/// user's `env_uri` (its file URIs and XML fragments) comes first and the <Security> element
+/// after it: the operator's interfaces and peers stay, and the domain is secured. On loopback
+/// CYCLONEDDS_URI is left out: its interfaces must not add the machine's real one.
+std::string cyclone_domain_config(const ParticipantOptions& options, const char* env_uri);
+
 /// Vendor name from the two first bytes of a GUID prefix.
 std::string vendor_name(uint8_t b0, uint8_t b1);
 std::string guid_hex(const uint8_t* bytes16);

@@ -63,6 +63,45 @@ QosProfile profile_from(const dds_qos_t* q) {
   return p;
 }
 
+/// Cyclone's <Security> element: its built-in plugins (found without a path) on the files.
+std::string security_xml(const security::EnclaveFiles& f) {
+  auto uri = [](const std::string& path) {
+    return "file:" + security::xml_escape(std::filesystem::absolute(path).string());
+  };
+  std::string x = "<Security><Authentication>";
+  x += "<IdentityCertificate>" + uri(f.cert) + "</IdentityCertificate>";
+  x += "<IdentityCA>" + uri(f.identity_ca) + "</IdentityCA>";
+  x += "<PrivateKey>" + uri(f.key) + "</PrivateKey>";
+  if (!f.key_password.empty()) x += "<Password>" + security::xml_escape(f.key_password) + "</Password>";
+  x += "</Authentication><AccessControl>";
+  x += "<Governance>" + uri(f.governance) + "</Governance>";
+  x += "<PermissionsCA>" + uri(f.permissions_ca) + "</PermissionsCA>";
+  x += "<Permissions>" + uri(f.permissions) + "</Permissions>";
+  x += "</AccessControl></Security>";
+  return x;
+}
+
+}  // namespace
+
+std::string cyclone_domain_config(const ParticipantOptions& o, const char* env_uri) {
+  if (o.transport != Transport::loopback && o.enclave.empty()) return "";
+  std::string xml = "<CycloneDDS><Domain id=\"any\">";
+  if (o.transport == Transport::loopback)
+    xml +=
+        "<General><Interfaces><NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
+        "<AllowMulticast>false</AllowMulticast></General>"
+        "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+        "<MaxAutoParticipantIndex>" + std::to_string(o.max_participants_per_domain - 1) +
+        "</MaxAutoParticipantIndex>"
+        "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery>";
+  if (!o.enclave.empty()) xml += security_xml(o.security_files);
+  xml += "</Domain></CycloneDDS>";
+  if (o.transport != Transport::loopback && env_uri && *env_uri) return std::string(env_uri) + "," + xml;
+  return xml;
+}
+
+namespace {
+
 /// Cyclone configures a domain once per process; palpate's loopback settings go there.
 class DomainRegistry {
  public:
@@ -82,19 +121,9 @@ class DomainRegistry {
       return;
     }
     entry.enclave = o.enclave;
-    if (o.transport != Transport::loopback && o.enclave.empty()) return;
-    std::string xml = "<CycloneDDS><Domain id=\"any\">";
-    if (o.transport == Transport::loopback)
-      xml +=
-          "<General><Interfaces><NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
-          "<AllowMulticast>false</AllowMulticast></General>"
-          "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
-          "<MaxAutoParticipantIndex>" + std::to_string(o.max_participants_per_domain - 1) +
-          "</MaxAutoParticipantIndex>"
-          "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery>";
-    if (!o.enclave.empty()) xml += security_xml(o.security_files);
-    xml += "</Domain></CycloneDDS>";
-    const dds_entity_t d = dds_create_domain(static_cast<dds_domainid_t>(o.domain_id), xml.c_str());
+    const std::string config = cyclone_domain_config(o, std::getenv("CYCLONEDDS_URI"));
+    if (config.empty()) return;
+    const dds_entity_t d = dds_create_domain(static_cast<dds_domainid_t>(o.domain_id), config.c_str());
     if (d == DDS_RETCODE_PRECONDITION_NOT_MET && !o.enclave.empty()) {
       // The domain exists already (a participant made outside palpate's layer): it would run
       // with that configuration, unsecured. Nothing starts half-secured.
@@ -125,23 +154,6 @@ class DomainRegistry {
     dds_entity_t handle = 0;
     std::string enclave;
   };
-  /// Cyclone's <Security> element: its built-in plugins (found without a path) on the files.
-  static std::string security_xml(const security::EnclaveFiles& f) {
-    auto uri = [](const std::string& path) {
-      return "file:" + security::xml_escape(std::filesystem::absolute(path).string());
-    };
-    std::string x = "<Security><Authentication>";
-    x += "<IdentityCertificate>" + uri(f.cert) + "</IdentityCertificate>";
-    x += "<IdentityCA>" + uri(f.identity_ca) + "</IdentityCA>";
-    x += "<PrivateKey>" + uri(f.key) + "</PrivateKey>";
-    if (!f.key_password.empty()) x += "<Password>" + security::xml_escape(f.key_password) + "</Password>";
-    x += "</Authentication><AccessControl>";
-    x += "<Governance>" + uri(f.governance) + "</Governance>";
-    x += "<PermissionsCA>" + uri(f.permissions_ca) + "</PermissionsCA>";
-    x += "<Permissions>" + uri(f.permissions) + "</Permissions>";
-    x += "</AccessControl></Security>";
-    return x;
-  }
   std::mutex mutex_;
   std::map<int, Entry> domains_;
 };

@@ -1,6 +1,8 @@
 #include <palpate/base/data_path.hpp>
 #include <palpate/dds/participant.hpp>
 
+#include "../src/backends.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -146,4 +148,30 @@ TEST(Environment, RosLocalhostSettingsMeanLoopback) {
     Env e({{"ROS_LOCALHOST_ONLY", "1"}, {"PALPATE_TRANSPORT", "network"}});
     EXPECT_EQ(palpate::dds::options_from_env().transport, palpate::dds::Transport::network);
   }
+}
+
+// Cyclone's configuration string replaces CYCLONEDDS_URI: secured on the network transport the
+// operator's URI comes first (its interfaces and peers stay) and palpate's <Security> after it;
+// on loopback the URI is left out (it must not add a real interface); unsecured on the network
+// palpate passes nothing and Cyclone reads CYCLONEDDS_URI itself.
+TEST(CycloneConfig, SecuredOnTheNetworkKeepsTheOperatorsUri) {
+  using palpate::dds::Transport;
+  palpate::dds::ParticipantOptions o;
+  const char* uri = "file:///etc/palpate/cyclone.xml,<CycloneDDS><Domain><General><Interfaces>"
+                    "<NetworkInterface name=\"enp3s0\"/></Interfaces></General></Domain></CycloneDDS>";
+  o.transport = Transport::network;
+  EXPECT_EQ(palpate::dds::detail::cyclone_domain_config(o, uri), "");
+  o.enclave = "/palpate/mtm";
+  o.security_files = palpate::security::enclave_files("/keys/enclaves/palpate/mtm");
+  const std::string secured = palpate::dds::detail::cyclone_domain_config(o, uri);
+  ASSERT_EQ(secured.rfind(std::string(uri) + ",<CycloneDDS><Domain id=\"any\"><Security>", 0), 0u) << secured;
+  EXPECT_NE(secured.find("<Permissions>file:/keys/enclaves/palpate/mtm/permissions.p7s</Permissions>"), std::string::npos)
+      << secured;
+  EXPECT_EQ(secured.find("127.0.0.1"), std::string::npos);
+  EXPECT_EQ(palpate::dds::detail::cyclone_domain_config(o, nullptr).rfind("<CycloneDDS><Domain id=\"any\"><Security>", 0), 0u);
+  o.transport = Transport::loopback;
+  const std::string loopback = palpate::dds::detail::cyclone_domain_config(o, uri);
+  EXPECT_EQ(loopback.find("enp3s0"), std::string::npos) << loopback;
+  EXPECT_NE(loopback.find("<NetworkInterface address=\"127.0.0.1\"/>"), std::string::npos);
+  EXPECT_NE(loopback.find("<Security>"), std::string::npos);
 }

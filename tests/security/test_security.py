@@ -3,10 +3,12 @@
 
 The closed loop runs secured on Fast DDS (tools/closed_loop_graph.py --secure, permissions
 from its ports by `palpate security create-permissions`). An observer with the graph's
-/palpate/monitor enclave echoes /MTMR/measured_js the whole time. Then five outsiders on the
+/palpate/monitor enclave echoes /MTMR/measured_js the whole time. Then six outsiders on the
 same domain try, one after the other, to read /MTMR/measured_js and /palpate/contact and to
 command the arm on /MTMR/servo_jf with a marked effort (0.777, 0.555, 0.333 N·m):
   - none:     no identity at all (an unsecured palpate process);
+  - none_cyclone: the same on Cyclone DDS (it learns it is refused another way: no identity
+              token in Cyclone's discovery data, but the secured palpate participants' property);
   - otherca:  an identity and permissions (granting everything) from another keystore's CA,
               under a name of the graph (/palpate/control);
   - noperm:   a valid identity of the graph's CA whose permissions grant none of these topics;
@@ -16,7 +18,7 @@ command the arm on /MTMR/servo_jf with a marked effort (0.777, 0.555, 0.333 N·m
               by another CA (its own permissions CA).
 Each receives 0 samples, its writer is matched by no reader (or cannot be created: noperm),
 and the arm's measured effort never shows the mark, while the measured_js rate stays at least
-0.9 of its rate before they came. The unsecured one is told why it hears nothing. Then the
+0.9 of its rate before they came. The unsecured ones are told why they hear nothing. Then the
 same command from the graph's own /palpate/control identity does show in the measured effort:
 the check above can fail.
 
@@ -121,6 +123,7 @@ class SecuredLoop(unittest.TestCase):
         for f in ("permissions.p7s", "permissions.xml", "permissions_ca.cert.pem", "governance.p7s"):
             shutil.copy(os.path.join(other, "enclaves", "outsider", "forged", f), os.path.join(forged, f))
         cls.outsiders = [("none", None, None, ()),
+                         ("none_cyclone", None, None, ()),
                          ("otherca", other, "/palpate/control", ()),
                          ("noperm", cls.ks, "/outsider/noperm", ()),
                          ("expired", cls.ks, "/outsider/expired", ("faketime", "-f", "-9d")),
@@ -149,7 +152,7 @@ class SecuredLoop(unittest.TestCase):
             cls.t_attack = time.time()
             mark = "{effort: [%s]}" % ", ".join(str(x) for x in MARK)
             for name, ks, enclave, prefix in cls.outsiders:
-                env = secure_env(ks, enclave, DOMAIN)
+                env = secure_env(ks, enclave, DOMAIN, backend="cyclonedds" if name == "none_cyclone" else "fastdds")
                 env["FAKETIME_DONT_FAKE_MONOTONIC"] = "1"
                 procs = [subprocess.Popen(list(prefix) + [CLI] + args, env=env, stdout=subprocess.PIPE,
                                           stderr=subprocess.PIPE, text=True)
@@ -236,10 +239,12 @@ class SecuredLoop(unittest.TestCase):
             with self.subTest(outsider=name):
                 self.assertGreater(rate_hz(stamps, t0 + 0.5, t0 + ATTEMPT_S - 0.5), 0.9 * before)
 
-    def test_the_unsecured_outsider_is_told_why(self):
-        err = self.results["none"][1][2]
-        self.assertIn("requires DDS-Security authentication", err)
-        self.assertIn("this participant is unsecured", err)
+    def test_the_unsecured_outsiders_are_told_why(self):
+        for name in ("none", "none_cyclone"):
+            with self.subTest(outsider=name):
+                err = self.results[name][1][2]
+                self.assertIn("requires DDS-Security authentication (DDS:Auth:PKI-DH:1.0)", err)
+                self.assertIn("this participant is unsecured", err)
 
 
 class KeyMaterial(unittest.TestCase):

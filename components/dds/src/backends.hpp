@@ -16,6 +16,16 @@ std::shared_ptr<Participant> make_cyclone_participant(const ParticipantOptions& 
 /// CYCLONEDDS_URI is left out: its interfaces must not add the machine's real one.
 std::string cyclone_domain_config(const ParticipantOptions& options, const char* env_uri);
 
+/// The property every secured palpate participant announces (propagated in SPDP, which stays
+/// clear), its value the authentication plugin's class id: Cyclone's built-in participant topic
+/// shows no identity token, so an unsecured Cyclone participant learns it is refused from this.
+inline constexpr const char* kSecurityProperty = "palpate.security";
+inline constexpr const char* kAuthClassId = "DDS:Auth:PKI-DH:1.0";
+
+/// What an unsecured participant says, once, on discovering a secured one: the secured side
+/// drops it without a word (governance: allow_unauthenticated_participants false).
+std::string unsecured_peer_warning(const std::string& peer_name, int domain_id, const std::string& auth);
+
 /// Vendor name from the two first bytes of a GUID prefix.
 std::string vendor_name(uint8_t b0, uint8_t b1);
 std::string guid_hex(const uint8_t* bytes16);

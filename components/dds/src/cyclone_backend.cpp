@@ -3,9 +3,11 @@
 #include "backends.hpp"
 #include "cyclone_sertype.hpp"
 
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <iostream>
 #include <map>
 #include <mutex>
 
@@ -236,6 +238,10 @@ class CycloneParticipant : public Participant {
     DomainRegistry::instance().acquire(o);
     dds_qos_t* q = dds_create_qos();
     dds_qset_entity_name(q, o.name.c_str());
+    // Cyclone does not propagate a participant property set here, so its secured participants
+    // announce it in USER_DATA ("key=value;", as ROS 2 writes its enclave there).
+    const std::string announce = std::string(kSecurityProperty) + "=" + kAuthClassId + ";";
+    if (!o.enclave.empty()) dds_qset_userdata(q, announce.data(), announce.size());
     participant_ = dds_create_participant(static_cast<dds_domainid_t>(o.domain_id), q, nullptr);
     dds_delete_qos(q);
     if (participant_ < 0) {
@@ -248,6 +254,10 @@ class CycloneParticipant : public Participant {
     pub_reader_ = dds_create_reader(participant_, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, l);
     dds_lset_data_available(l, &CycloneParticipant::on_builtin_readers);
     sub_reader_ = dds_create_reader(participant_, DDS_BUILTIN_TOPIC_DCPSSUBSCRIPTION, nullptr, l);
+    if (o.enclave.empty()) {  // unsecured: watch for secured palpate participants (see on_participants)
+      dds_lset_data_available(l, &CycloneParticipant::on_participants);
+      participant_reader_ = dds_create_reader(participant_, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, l);
+    }
     dds_delete_listener(l);
     if (pub_reader_ < 0 || sub_reader_ < 0) {
       dds_delete(participant_);
@@ -317,6 +327,52 @@ class CycloneParticipant : public Participant {
     return t;
   }
 
+  // An unsecured participant in a secured graph sees the secured participants announce
+  // themselves (SPDP stays clear) and nothing else. Cyclone's participant topic carries no
+  // identity token, so the secured palpate participants' property tells it: say so once.
+  static void on_participants(dds_entity_t reader, void* arg) {
+    auto* self = static_cast<CycloneParticipant*>(arg);
+    void* samples[8] = {nullptr};
+    dds_sample_info_t infos[8];
+    for (;;) {
+      const dds_return_t n = dds_take(reader, samples, infos, 8, 8);
+      if (n <= 0) break;
+      for (dds_return_t i = 0; i < n; ++i) {
+        if (!infos[i].valid_data) continue;
+        const auto* p = static_cast<const dds_builtintopic_participant_t*>(samples[i]);
+        const std::string auth = announced_auth(p->qos);
+        if (!auth.empty() && !self->warned_secured_peer_.exchange(true)) {
+          char* name = nullptr;
+          dds_qget_entity_name(p->qos, &name);
+          std::cerr << unsecured_peer_warning(name ? name : "?", self->options_.domain_id, auth) << std::endl;
+          dds_free(name);
+        }
+      }
+      dds_return_loan(reader, samples, n);
+    }
+  }
+
+  // The authentication a secured palpate participant announces: Fast DDS's in a propagated
+  // property, Cyclone's in USER_DATA. "" if none.
+  static std::string announced_auth(const dds_qos_t* qos) {
+    if (!qos) return "";
+    std::string auth;
+    char* prop = nullptr;
+    if (dds_qget_prop(qos, kSecurityProperty, &prop) && prop) auth = prop;
+    dds_free(prop);
+    void* data = nullptr;
+    size_t size = 0;
+    if (auth.empty() && dds_qget_userdata(qos, &data, &size) && data) {
+      const std::string user(static_cast<const char*>(data), size);
+      const std::string key = std::string(kSecurityProperty) + "=";
+      const size_t at = user.find(key);
+      if (at != std::string::npos && (at == 0 || user[at - 1] == ';'))
+        auth = user.substr(at + key.size(), user.find(';', at) - at - key.size());
+    }
+    dds_free(data);
+    return auth;
+  }
+
   static void on_builtin_writers(dds_entity_t reader, void* arg) {
     static_cast<CycloneParticipant*>(arg)->on_builtin(reader, EndpointInfo::Kind::writer);
   }
@@ -359,6 +415,8 @@ class CycloneParticipant : public Participant {
   dds_entity_t participant_ = 0;
   dds_entity_t pub_reader_ = 0;
   dds_entity_t sub_reader_ = 0;
+  dds_entity_t participant_reader_ = 0;  // unsecured only
+  std::atomic<bool> warned_secured_peer_{false};
   mutable std::mutex mutex_;
   std::map<std::string, EndpointInfo> endpoints_;
 };

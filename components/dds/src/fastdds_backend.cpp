@@ -299,12 +299,7 @@ class FastParticipant : public Participant, public fdds::DomainParticipantListen
       return;
     const std::string auth = info.info.identity_token_.class_id();
     if (auth.empty() || warned_secured_peer_.exchange(true)) return;
-    std::cerr << "palpate: warning: participant '" << info.info.m_participantName.to_string()
-              << "' on domain " << options_.domain_id << " requires DDS-Security authentication (" << auth
-              << "); this participant is unsecured, so the secured graph refuses it and it will receive "
-                 "nothing from it: run with ROS_SECURITY_ENABLE=true, ROS_SECURITY_KEYSTORE and an enclave "
-                 "(docs/security.md)"
-              << std::endl;
+    std::cerr << unsecured_peer_warning(info.info.m_participantName.to_string(), options_.domain_id, auth) << std::endl;
   }
 
   // Discovery of remote endpoints through the built-in SEDP topics.

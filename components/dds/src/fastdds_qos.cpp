@@ -1,5 +1,7 @@
 #include <palpate/dds/fastdds_qos.hpp>
 
+#include "backends.hpp"
+
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/config.h>
@@ -46,6 +48,7 @@ eprosima::fastdds::dds::DomainParticipantQos fastdds_participant_qos(const Parti
     props.emplace_back(access + "governance", uri(f.governance));
     props.emplace_back(access + "permissions", uri(f.permissions));
     props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+    props.emplace_back(detail::kSecurityProperty, detail::kAuthClassId, true);  // propagated
   }
   return pqos;
 }

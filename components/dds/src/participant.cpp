@@ -61,6 +61,13 @@ void release_freed_memory_soon() {
   trimmer->cv.notify_one();
 }
 
+std::string unsecured_peer_warning(const std::string& peer_name, int domain_id, const std::string& auth) {
+  return "palpate: warning: participant '" + peer_name + "' on domain " + std::to_string(domain_id) +
+         " requires DDS-Security authentication (" + auth +
+         "); this participant is unsecured, so the secured graph refuses it and it will receive nothing from it: "
+         "run with ROS_SECURITY_ENABLE=true, ROS_SECURITY_KEYSTORE and an enclave (docs/security.md)";
+}
+
 }  // namespace detail
 
 Backend parse_backend(const std::string& name) {

@@ -273,7 +273,8 @@ RecordedCloud read_pcd(const std::string& path, const std::string& bytes) {
     if (f.name != "_") r.fields.push_back({f.name, f.offset, f.datatype, f.count});
   const uint64_t size = h.width * h.height * h.point_step;
   r.data.assign(size, 0);
-  if (h.data == "binary") std::memcpy(r.data.data(), bytes.data() + h.body_offset, size);
+  // (An empty cloud has no data pointer, and memcpy must not get one that is null: finding 14.)
+  if (h.data == "binary" && size > 0) std::memcpy(r.data.data(), bytes.data() + h.body_offset, size);
   else if (h.data == "ascii") read_ascii(path, bytes, h, r.data);
   else read_compressed(path, bytes, h, r.data);
   return r;

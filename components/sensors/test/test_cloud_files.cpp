@@ -423,6 +423,13 @@ TEST(CloudFiles, PcdValuesAndCountsAreChecked) {
   EXPECT_NE(err("zero.pcd", "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 0 1\nWIDTH 1\nDATA ascii\n1 2 3\n").find("PCD COUNT of field 'y' is 0"),
             std::string::npos);
   EXPECT_NE(err("wide.pcd", xyz + "WIDTH 4294967296\nHEIGHT 0\nDATA binary\n").find("does not fit a PointCloud2"), std::string::npos);
+  // Finding 14 (fuzz/regressions/cloud_file/zero_points_binary_pcd: UBSan, a null pointer to
+  // memcpy for a cloud of no points): no points is the layout check's named error.
+  for (const std::string data : {"binary", "ascii", "binary_compressed"})
+    EXPECT_NE(err("none.pcd", xyz + "WIDTH 0\nHEIGHT 24\nDATA " + data + "\n" + std::string(8, '\0'))
+                  .find("none.pcd: point cloud: no points (width 0, height 24)"),
+              std::string::npos)
+        << data;
   // Values PCL writes and reads: nan (no return), exponents, signs, the integer bounds.
   write(d.file("ok.pcd"), "FIELDS x y z d v w\nSIZE 4 4 4 8 1 2\nTYPE F F F F I U\nWIDTH 2\nDATA ascii\n"
                           "nan nan nan nan -128 65535\r\n+1.5e-3 -2 3.25 -7e300 127 0\n");

@@ -114,11 +114,12 @@ def run(container, monitor, config, arms, duration, warmup, domain, hop_trace=No
         env.update(ROS_SECURITY_ENABLE="true", ROS_SECURITY_STRATEGY="Enforce", ROS_SECURITY_KEYSTORE=keystore,
                    ROS_SECURITY_ENCLAVE_OVERRIDE="/palpate/monitor")
     # One observer is enough for the status (shared topic); it records pair 1's contacts too.
-    # Beside a real-time loop it runs real-time too, below the loop (as ./bringup/demo's does
-    # secured): at the default policy a secured observer fell behind and lost status samples.
+    # Secured beside a real-time loop it runs real-time too, below the loop (as ./bringup/demo's
+    # does): at the default policy it fell behind, decrypting every sample. Unsecured it stays
+    # at the default policy, as in the figures measured before it had the option.
     obs = subprocess.Popen([monitor, "--out", os.path.join(tmp, "observer"), "--quiet", "--duration",
                             str(warmup + duration + 30)] + (["--pair", "MTMR_PSM1"] if arms == 2 else []) +
-                           (["--realtime", "10"] if rt else []),
+                           (["--realtime", "10"] if rt and secure else []),
                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     launcher = subprocess.Popen([os.path.join(ROOT, "bringup", "launch"), graph, "--container", container],
                                 stdout=open(os.path.join(tmp, "launch.log"), "w"), stderr=subprocess.STDOUT,

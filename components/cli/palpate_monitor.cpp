@@ -32,9 +32,9 @@
 
 #include <palpate/bag/mcap_reader.hpp>
 #include <palpate/base/data_path.hpp>
-#include <palpate/framework/realtime.hpp>
 #include <palpate/dds/qos.hpp>
 #include <palpate/dds/subscription.hpp>
+#include <palpate/framework/realtime.hpp>
 #include <palpate/msgs.hpp>
 
 #include <palpate/base/command_line.hpp>
@@ -167,6 +167,10 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   try {
+    if (!from_file.empty() && realtime_priority > 0) {
+      std::cerr << "palpate_monitor: error: --realtime is for a live graph, not with --from\n";
+      return 2;
+    }
     if (!from_file.empty()) return from_recording(from_file, out_dir, duration, from_first, mtm, topics, controller);
     dds::ParticipantOptions o = dds::options_from_env();
     if (!backend.empty()) o.backend = dds::parse_backend(backend);

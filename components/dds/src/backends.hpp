@@ -22,6 +22,12 @@ std::string cyclone_domain_config(const ParticipantOptions& options, const char*
 inline constexpr const char* kSecurityProperty = "palpate.security";
 inline constexpr const char* kAuthClassId = "DDS:Auth:PKI-DH:1.0";
 
+/// The USER_DATA a secured Cyclone participant announces itself with ("palpate.security=<auth>;",
+/// in ROS 2's "key=value;" form: rmw writes "enclave=...;" there), and the authentication read
+/// back from any participant's USER_DATA ("" if it holds no such key).
+std::string security_user_data();
+std::string auth_from_user_data(const std::string& user_data);
+
 /// What an unsecured participant says, once, on discovering a secured one: the secured side
 /// drops it without a word (governance: allow_unauthenticated_participants false).
 std::string unsecured_peer_warning(const std::string& peer_name, int domain_id, const std::string& auth);

@@ -240,7 +240,7 @@ class CycloneParticipant : public Participant {
     dds_qset_entity_name(q, o.name.c_str());
     // Cyclone does not propagate a participant property set here, so its secured participants
     // announce it in USER_DATA ("key=value;", as ROS 2 writes its enclave there).
-    const std::string announce = std::string(kSecurityProperty) + "=" + kAuthClassId + ";";
+    const std::string announce = security_user_data();
     if (!o.enclave.empty()) dds_qset_userdata(q, announce.data(), announce.size());
     participant_ = dds_create_participant(static_cast<dds_domainid_t>(o.domain_id), q, nullptr);
     dds_delete_qos(q);
@@ -259,7 +259,7 @@ class CycloneParticipant : public Participant {
       participant_reader_ = dds_create_reader(participant_, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, l);
     }
     dds_delete_listener(l);
-    if (pub_reader_ < 0 || sub_reader_ < 0) {
+    if (pub_reader_ < 0 || sub_reader_ < 0 || participant_reader_ < 0) {
       dds_delete(participant_);
       DomainRegistry::instance().release(o.domain_id);
       throw DdsError("Cyclone DDS: cannot read the built-in discovery topics");
@@ -362,13 +362,8 @@ class CycloneParticipant : public Participant {
     dds_free(prop);
     void* data = nullptr;
     size_t size = 0;
-    if (auth.empty() && dds_qget_userdata(qos, &data, &size) && data) {
-      const std::string user(static_cast<const char*>(data), size);
-      const std::string key = std::string(kSecurityProperty) + "=";
-      const size_t at = user.find(key);
-      if (at != std::string::npos && (at == 0 || user[at - 1] == ';'))
-        auth = user.substr(at + key.size(), user.find(';', at) - at - key.size());
-    }
+    if (auth.empty() && dds_qget_userdata(qos, &data, &size) && data)
+      auth = auth_from_user_data(std::string(static_cast<const char*>(data), size));
     dds_free(data);
     return auth;
   }

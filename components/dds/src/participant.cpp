@@ -4,6 +4,7 @@
 
 #include <malloc.h>
 
+#include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <condition_variable>
@@ -59,6 +60,19 @@ void release_freed_memory_soon() {
     trimmer->pending = true;
   }
   trimmer->cv.notify_one();
+}
+
+std::string security_user_data() { return std::string(kSecurityProperty) + "=" + kAuthClassId + ";"; }
+
+std::string auth_from_user_data(const std::string& user_data) {
+  const std::string key = std::string(kSecurityProperty) + "=";
+  for (size_t at = 0; at < user_data.size();) {  // each "key=value;" in turn
+    const size_t end = std::min(user_data.find(';', at), user_data.size());
+    if (user_data.compare(at, key.size(), key) == 0 && end - at > key.size())
+      return user_data.substr(at + key.size(), end - at - key.size());
+    at = end + 1;
+  }
+  return "";
 }
 
 std::string unsecured_peer_warning(const std::string& peer_name, int domain_id, const std::string& auth) {

@@ -175,3 +175,15 @@ TEST(CycloneConfig, SecuredOnTheNetworkKeepsTheOperatorsUri) {
   EXPECT_NE(loopback.find("<NetworkInterface address=\"127.0.0.1\"/>"), std::string::npos);
   EXPECT_NE(loopback.find("<Security>"), std::string::npos);
 }
+
+// How an unsecured Cyclone participant learns a secured palpate participant refuses it: the
+// secured one's USER_DATA, read back key by key (ROS 2 writes "enclave=...;" there too).
+TEST(CycloneConfig, TheSecurityAnnouncementReadsBack) {
+  using namespace palpate::dds::detail;
+  EXPECT_EQ(auth_from_user_data(security_user_data()), "DDS:Auth:PKI-DH:1.0");
+  EXPECT_EQ(auth_from_user_data("enclave=/palpate/mtm;" + security_user_data()), "DDS:Auth:PKI-DH:1.0");
+  EXPECT_EQ(auth_from_user_data("enclave=/palpate/mtm;"), "");
+  EXPECT_EQ(auth_from_user_data("xpalpate.security=DDS:Auth:PKI-DH:1.0;"), "");
+  EXPECT_EQ(auth_from_user_data("palpate.security=;"), "");
+  EXPECT_EQ(auth_from_user_data(""), "");
+}

@@ -53,7 +53,6 @@ SecurityCommand::SecurityCommand(CLI::App& app) {
 
 namespace {
 
-/// The standard output of argv (run with /bin/sh's quoting), and its exit status.
 // Runs argv (no shell: the graph path goes to the launcher as one argument, whatever it holds)
 // and returns its stdout and exit status; its stderr stays the user's.
 std::pair<std::string, int> run_capture(const std::vector<std::string>& argv) {

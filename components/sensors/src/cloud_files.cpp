@@ -32,13 +32,15 @@ std::string extension(const std::string& path) {
 // here first — PLY's own lines only, counts that are numbers, property types PLY has — and so
 // is the least body the elements need (binary: every scalar's bytes and each list's count;
 // ascii: two characters a value), so the error names the problem.
-void check_ply_header(const std::string& path, const std::string& bytes) {
+void check_ply_header(const std::string& path) {
   static const std::map<std::string, int> sizes = {
       {"char", 1},  {"uchar", 1},  {"short", 2},  {"ushort", 2},  {"int", 4},    {"uint", 4},
       {"float", 4}, {"double", 8}, {"int8", 1},   {"uint8", 1},   {"int16", 2},  {"uint16", 2},
       {"int32", 4}, {"uint32", 4}, {"float32", 4}, {"float64", 8}};
   const auto fail = [&](const std::string& what) { throw CloudFileError("cloud file " + path + ": " + what); };
-  if (bytes.rfind("ply", 0) != 0) fail("not a PLY file (no 'ply' magic)");
+  std::ifstream in(path, std::ios::binary);
+  std::string text;
+  if (!std::getline(in, text) || text.rfind("ply", 0) != 0) fail("not a PLY file (no 'ply' magic)");
   const auto type_size = [&](const std::string& t, size_t line_no) {
     const auto it = sizes.find(t);
     if (it == sizes.end()) fail("PLY header line " + std::to_string(line_no) + ": '" + t.substr(0, 32) + "' is no PLY type");
@@ -50,23 +52,25 @@ void check_ply_header(const std::string& path, const std::string& bytes) {
     uint64_t count = 0, min_bytes = 0, values = 0;
   };
   std::vector<Element> elements;
-  size_t at = 0;
-  for (size_t line_no = 1; line_no <= 10000 && at < bytes.size(); ++line_no) {
-    const size_t end = std::min(bytes.find('\n', at), bytes.size());
-    std::istringstream line(bytes.substr(at, end - at));
-    at = end + 1;
+  for (size_t line_no = 2; line_no <= 10000 && std::getline(in, text); ++line_no) {
+    std::istringstream line(text);
     std::string key;
     line >> key;
-    if (line_no == 1 || key == "comment" || key == "obj_info") continue;
+    if (key == "comment" || key == "obj_info") continue;
     if (key == "end_header") {
       if (format.empty()) fail("PLY header has no format line");
-      const long double body = at >= bytes.size() ? 0.0L : static_cast<long double>(bytes.size() - at);
+      const std::streamoff body_start = in.tellg();
+      std::error_code ec;
+      const uintmax_t file_bytes = fs::file_size(path, ec);
+      const long double body = ec || body_start < 0 || static_cast<uintmax_t>(body_start) > file_bytes
+                                   ? 0.0L
+                                   : static_cast<long double>(file_bytes - static_cast<uintmax_t>(body_start));
       long double least = 0;
       for (const Element& e : elements) {
         if (e.count > 0 && e.values == 0) fail("PLY element '" + e.name + "' has " + std::to_string(e.count) + " items and no property");
         least += static_cast<long double>(e.count) * (format == "ascii" ? 2.0L * e.values : e.min_bytes);
       }
-      if (least > body + 1)
+      if (least > body + (format == "ascii" ? 1 : 0))  // ascii: the last value needs no separator
         fail("PLY header declares elements of at least " + std::to_string(static_cast<uint64_t>(least)) +
              " bytes, more than its " + std::to_string(static_cast<uint64_t>(body)) + "-byte body holds");
       return;
@@ -164,7 +168,7 @@ RecordedCloud load_cloud_file(const std::string& path) {
   if (ext == ".pcd") {
     r = read_pcd(path, read_file(path));
   } else {
-    check_ply_header(path, read_file(path));
+    check_ply_header(path);
     r = read_ply(path);
   }
   try {

@@ -1,5 +1,6 @@
 #include "pcd_reader.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cstring>
 #include <limits>
@@ -80,7 +81,7 @@ PcdHeader read_header(const std::string& path, const std::string& bytes) {
     const std::vector<std::string> data = tokens(line.substr(key.size()));
     h.data = data.empty() ? "" : data[0];
     if (h.data != "ascii" && h.data != "binary" && h.data != "binary_compressed")
-      fail("PCD DATA '" + line.substr(key.size()) + "' is not ascii, binary or binary_compressed");
+      fail("PCD DATA '" + line.substr(key.size(), 32) + "' is not ascii, binary or binary_compressed");
     const size_t n_fields = header["FIELDS"].size();
     if (header["COUNT"].empty()) header["COUNT"].assign(n_fields, "1");
     for (const char* per_field : {"SIZE", "TYPE", "COUNT"})
@@ -110,6 +111,8 @@ PcdHeader read_header(const std::string& path, const std::string& bytes) {
       h.values += count;
       h.fields.push_back(f);
     }
+    if (std::all_of(h.fields.begin(), h.fields.end(), [](const PcdField& f) { return f.name == "_"; }))
+      fail("PCD FIELDS name no field, only padding ('_')");
     h.width = number(header["WIDTH"][0], "WIDTH");
     h.height = header["HEIGHT"].empty() ? 1 : number(header["HEIGHT"][0], "HEIGHT");
     if (h.width > std::numeric_limits<uint32_t>::max() || h.height > std::numeric_limits<uint32_t>::max())
@@ -172,8 +175,9 @@ bool put_value(const std::string& t, const PcdField& f, uint8_t* out) {
   return true;
 }
 
-void read_ascii(const std::string& path, const std::string& bytes, const PcdHeader& h, std::vector<uint8_t>& data) {
+std::vector<uint8_t> read_ascii(const std::string& path, const std::string& bytes, const PcdHeader& h) {
   const uint64_t points = h.width * h.height;
+  std::vector<uint8_t> data(points * h.point_step, 0);  // ≤ 4 × the body: two characters a value
   size_t at = h.body_offset;
   uint64_t point = 0;
   for (size_t line_no = 1; point < points && at < bytes.size(); ++line_no) {
@@ -188,7 +192,7 @@ void read_ascii(const std::string& path, const std::string& bytes, const PcdHead
     size_t k = 0;
     for (const PcdField& f : h.fields)
       for (uint32_t c = 0; c < f.count; ++c, ++k)
-        if (!put_value(t[k], f, out + f.offset + c * f.size))
+        if (f.name != "_" && !put_value(t[k], f, out + f.offset + c * f.size))  // padding: any token, no value
           throw CloudFileError("cloud file " + path + ": PCD ascii point " + std::to_string(point + 1) + ": '" +
                                t[k].substr(0, 32) + "' is not a " + std::string(1, f.type) + std::to_string(8 * f.size) +
                                " value for field '" + f.name.substr(0, 32) + "'");
@@ -197,12 +201,14 @@ void read_ascii(const std::string& path, const std::string& bytes, const PcdHead
   if (point < points)
     throw CloudFileError("cloud file " + path + ": PCD ascii body has " + std::to_string(point) + " points, the header declares " +
                          std::to_string(points));
+  return data;
 }
 
 // binary_compressed: two little-endian uint32 (compressed, uncompressed size), then LZF of the
 // points field by field (all x, then all y, ...; padding fields left out), which PCL's writer
 // makes so that each field compresses on its own.
-void read_compressed(const std::string& path, const std::string& bytes, const PcdHeader& h, std::vector<uint8_t>& data) {
+// Every size is checked before anything is allocated: a 150-byte header may declare 1 GiB.
+std::vector<uint8_t> read_compressed(const std::string& path, const std::string& bytes, const PcdHeader& h) {
   const auto fail = [&](const std::string& what) { throw CloudFileError("cloud file " + path + ": PCD binary_compressed " + what); };
   const size_t body = bytes.size() - h.body_offset;
   if (body < 8) fail("body of " + std::to_string(body) + " bytes has no sizes");
@@ -224,6 +230,7 @@ void read_compressed(const std::string& path, const std::string& bytes, const Pc
   std::vector<uint8_t> soa(uncompressed);
   if (!lzf_decompress(reinterpret_cast<const uint8_t*>(bytes.data()) + h.body_offset + 8, compressed, soa.data(), soa.size()))
     fail("data does not decompress to its " + std::to_string(uncompressed) + " bytes (corrupt LZF)");
+  std::vector<uint8_t> data(points * h.point_step, 0);
   uint64_t field_start = 0;
   for (const PcdField& f : h.fields) {
     if (f.name == "_") continue;
@@ -232,6 +239,7 @@ void read_compressed(const std::string& path, const std::string& bytes, const Pc
       std::memcpy(data.data() + i * h.point_step + f.offset, soa.data() + field_start + i * field_bytes, field_bytes);
     field_start += points * field_bytes;
   }
+  return data;
 }
 }  // namespace
 
@@ -271,12 +279,14 @@ RecordedCloud read_pcd(const std::string& path, const std::string& bytes) {
   r.row_step = static_cast<uint32_t>(h.point_step * h.width);
   for (const PcdField& f : h.fields)
     if (f.name != "_") r.fields.push_back({f.name, f.offset, f.datatype, f.count});
-  const uint64_t size = h.width * h.height * h.point_step;
-  r.data.assign(size, 0);
-  // (An empty cloud has no data pointer, and memcpy must not get one that is null: finding 14.)
-  if (h.data == "binary" && size > 0) std::memcpy(r.data.data(), bytes.data() + h.body_offset, size);
-  else if (h.data == "ascii") read_ascii(path, bytes, h, r.data);
-  else read_compressed(path, bytes, h, r.data);
+  if (h.data == "binary") {  // the header check made sure the body holds every point
+    const auto* body = reinterpret_cast<const uint8_t*>(bytes.data()) + h.body_offset;
+    r.data.assign(body, body + h.width * h.height * h.point_step);  // (no memcpy from a null pointer: finding 14)
+  } else if (h.data == "ascii") {
+    r.data = read_ascii(path, bytes, h);
+  } else {
+    r.data = read_compressed(path, bytes, h);
+  }
   return r;
 }
 

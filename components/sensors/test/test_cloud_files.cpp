@@ -425,6 +425,10 @@ TEST(CloudFiles, PcdValuesAndCountsAreChecked) {
   EXPECT_NE(err("wide.pcd", xyz + "WIDTH 4294967296\nHEIGHT 0\nDATA binary\n").find("does not fit a PointCloud2"), std::string::npos);
   // Finding 14 (fuzz/regressions/cloud_file/zero_points_binary_pcd: UBSan, a null pointer to
   // memcpy for a cloud of no points): no points is the layout check's named error.
+  EXPECT_NE(err("empty_binary.pcd", xyz + "WIDTH 0\nHEIGHT 24\nDATA binary\n").find("point cloud: no points (width 0, height 24)"),
+            std::string::npos);
+  EXPECT_NE(err("padding.pcd", "FIELDS _\nSIZE 4\nTYPE F\nWIDTH 1\nDATA binary\n0123").find("PCD FIELDS name no field, only padding"),
+            std::string::npos);
   for (const std::string data : {"binary", "ascii", "binary_compressed"})
     EXPECT_NE(err("none.pcd", xyz + "WIDTH 0\nHEIGHT 24\nDATA " + data + "\n" + std::string(8, '\0'))
                   .find("none.pcd: point cloud: no points (width 0, height 24)"),

@@ -56,17 +56,17 @@ namespace {
 // Runs argv (no shell: the graph path goes to the launcher as one argument, whatever it holds)
 // and returns its stdout and exit status; its stderr stays the user's.
 std::pair<std::string, int> run_capture(const std::vector<std::string>& argv) {
+  std::vector<char*> args;  // before the pipe: nothing below allocates while its ends are open
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
   int out_pipe[2];
   if (pipe2(out_pipe, O_CLOEXEC) != 0) throw SecurityError("cannot run " + argv[0] + ": " + std::strerror(errno));
   posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_adddup2(&actions, out_pipe[1], 1);
-  std::vector<char*> args;
-  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
+  int rc = posix_spawn_file_actions_init(&actions);
+  if (rc == 0) rc = posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  if (rc == 0) rc = posix_spawn_file_actions_adddup2(&actions, out_pipe[1], 1);
   pid_t pid = 0;
-  const int rc = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
+  if (rc == 0) rc = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
   ::close(out_pipe[1]);
   if (rc != 0) {
